@@ -16,9 +16,10 @@ from hypothesis import strategies as st
 
 from catalog.errors import InputFormatError
 from catalog.io.bulk import iter_paths, iter_stream, position_of, read_bytes, sniff
+from catalog.resources import serroblib_dir
 
 ROOT = Path(__file__).resolve().parents[1]
-SERROBLIB = Path(__file__).resolve().parents[2] / "shared" / "data" / "serroblib"
+SERROBLIB = serroblib_dir()
 MDL_3DOF = SERROBLIB / "mdl_3dof"
 
 

@@ -29,12 +29,13 @@ from sqlalchemy import create_engine, text, update
 from typer.testing import CliRunner, Result
 
 from catalog.cli import app
+from catalog.resources import serroblib_dir
 from catalog.store import Repository, head_revision, make_engine
 from catalog.store.models import DesignRow
 
 ROOT = Path(__file__).resolve().parents[1]
 SEEDS = ROOT / "seeds"
-SERROBLIB_3DOF = Path(__file__).resolve().parents[2] / "shared" / "data" / "serroblib" / "mdl_3dof"
+SERROBLIB_3DOF = serroblib_dir() / "mdl_3dof"
 POSTGRES_URL = os.environ.get(
     "MANIPCAT_TEST_POSTGRES_URL", "postgresql+psycopg://postgres@127.0.0.1:5432/postgres"
 )
@@ -459,11 +460,11 @@ def test_the_catalogue_imports_no_web_code() -> None:
 
 
 def test_import_every_serroblib_table(database_url: str) -> None:
-    """The whole library: 533 serial chains in 54 tables, each stored with its analysis."""
+    """The whole library: 1234 serial chains in 96 tables, each stored with its analysis."""
     folder = SERROBLIB_3DOF.parent
     report = run_json("import", "--format", "serroblib", folder, "--database-url", database_url)
-    assert (report["total"], report["stored"], report["failed"]) == (533, 533, 0)
-    assert count(database_url) == 533
+    assert (report["total"], report["stored"], report["failed"]) == (1234, 1234, 0)
+    assert count(database_url) == 1234
     engine = make_engine(database_url)
     try:
         repo = Repository(engine)

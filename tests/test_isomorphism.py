@@ -280,9 +280,9 @@ def test_serroblib_chains_that_share_a_topology():
     """docs/ISOMORPHISM.md lists the groups; two are checked here by hand."""
     from catalog.io.serroblib import read_tables, row_to_design
     from catalog.isomorphism import classes
+    from catalog.resources import serroblib_dir
 
-    data = Path(__file__).resolve().parents[2] / "shared" / "data" / "serroblib"
-    rows = list(read_tables(data))
+    rows = list(read_tables(serroblib_dir()))
     graphs = [(r.name, level_graph(row_to_design(r), "topology", actuation=False)) for r in rows]
     found = classes(graphs)
     shared = {frozenset(c) for c in found if len(c) > 1}
@@ -294,8 +294,8 @@ def test_serroblib_chains_that_share_a_topology():
     # chains of different joint sequences never share a class
     for members in found:
         assert len({name[2 : 2 + int(name[1])] for name in members}) == 1
-    assert len(found) == 503
-    assert sum(len(c) for c in found) == 533
+    assert len(found) == 1204
+    assert sum(len(c) for c in found) == 1234
 
 
 def test_geometry_is_found_under_another_naming_and_leg_order():

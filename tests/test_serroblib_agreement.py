@@ -18,11 +18,12 @@ from typer.testing import CliRunner
 from catalog.cli import app
 from catalog.io.serroblib import read_tables, row_to_design
 from catalog.kinematics.motion import MobilityOptions, analyze_mobility
+from catalog.resources import serroblib_dir
 
 DATA = Path(
     os.environ.get(
         "MANIPCAT_SERROBLIB",
-        Path(__file__).resolve().parents[2] / "shared" / "data" / "serroblib",
+        serroblib_dir(),
     )
 )
 
@@ -37,7 +38,7 @@ def results() -> list[tuple[str, list[int], list[int], int]]:
 
 
 def test_every_row_is_analysed(results):
-    assert len(results) == 533
+    assert len(results) == 1234
 
 
 def test_flags_agree_on_at_least_99_percent_of_rows(results):

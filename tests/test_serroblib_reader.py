@@ -1,8 +1,8 @@
 """Tests of catalog.io.serroblib: the SerRobLib tables, read and turned into designs.
 
 The whole-library tests read the tables under ``MANIPCAT_SERROBLIB`` (default
-``shared/data/serroblib`` beside the project's checkout); they fail when the tables
-are missing. Every
+the copy the package carries, ``catalog.resources.serroblib_dir()``); they fail when
+the tables are missing. Every
 expectation about the tables is checked against a plain ``csv`` reading of the
 files, not against the reader under test.
 """
@@ -41,12 +41,13 @@ from catalog.io.serroblib import (
     row_to_document,
 )
 from catalog.model import Design
+from catalog.resources import serroblib_dir
 from catalog.topology.constraints import annotate
 
 DATA = Path(
     os.environ.get(
         "MANIPCAT_SERROBLIB",
-        Path(__file__).resolve().parents[2] / "shared" / "data" / "serroblib",
+        serroblib_dir(),
     )
 )
 
@@ -104,11 +105,11 @@ def relation(design: Design, a: str, b: str) -> str:
 
 def test_every_table_and_row_is_read(rows: list[SerRobLibRow]) -> None:
     raw = list(raw_rows())
-    assert len(raw) == 533
-    assert len(rows) == 533
+    assert len(raw) == 1234
+    assert len(rows) == 1234
     assert [(r.file, r.line, r.name) for r in rows] == [(str(f), n, c[0]) for f, n, c in raw]
     tables = sorted(DATA.rglob("*.csv"))
-    assert len(tables) == 54
+    assert len(tables) == 96
     assert {r.file for r in rows} == {str(t) for t in tables}
     # one joint count per folder, named in the rows
     for r in rows:
@@ -120,15 +121,15 @@ def test_names_are_unique_per_table(rows: list[SerRobLibRow]) -> None:
     per_table: dict[Path, Counter[str]] = {}
     for table, _, cells in raw_rows():
         per_table.setdefault(table, Counter())[cells[0]] += 1
-    assert len(per_table) == 54
+    assert len(per_table) == 96
     for table, names in per_table.items():
         assert max(names.values()) == 1, table
-    assert len({r.name for r in rows}) == 533
+    assert len({r.name for r in rows}) == 1234
 
 
 def test_every_row_is_a_valid_design(by_name: dict[str, tuple[SerRobLibRow, Design]]) -> None:
     flags = {cells[0]: raw_flags(cells) for _, _, cells in raw_rows()}
-    assert len(by_name) == len(flags) == 533
+    assert len(by_name) == len(flags) == 1234
     for name, (row, design) in by_name.items():
         letters = re.fullmatch(r"S(\d)([RP]+)\d+(V\d+)?", name)
         assert letters is not None, name
