@@ -8,16 +8,19 @@ bytes for the same design, and :func:`content_hash` its SHA-256.
 Every problem found is reported as a :class:`~catalog.errors.Problem` naming the
 field (``joints[2].axis.direction``), collected into one
 :class:`~catalog.errors.DesignError`; nothing is built from an invalid document.
+Every value of a document is checked before anything else reads it
+(:func:`check_document_value`), within :class:`~catalog.limits.Limits`.
 The full format is documented in ``docs/DOCUMENTS.md``.
 """
 
 from __future__ import annotations
 
+import datetime
 import hashlib
 import json
 import math
 import re
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from enum import StrEnum
 from functools import cached_property
 from typing import Annotated, Any, Literal
@@ -31,6 +34,7 @@ from pydantic import (
     ConfigDict,
     Field,
     PrivateAttr,
+    ValidationInfo,
     field_validator,
     model_validator,
 )
@@ -92,15 +96,42 @@ def _plain_zero(x: float) -> float:
     return 0.0 if x == 0.0 else x  # -0.0 -> 0.0, so equal designs give equal bytes
 
 
-def _check_vector(v: tuple[float, float, float]) -> tuple[float, float, float]:
+def _limits_of(info: ValidationInfo) -> Limits:
+    """The limits a validation runs under (``context={"limits": ...}``), else the defaults."""
+    context = info.context
+    if isinstance(context, Mapping):
+        limits = context.get("limits")
+        if isinstance(limits, Limits):
+            return limits
+    return DEFAULT_LIMITS
+
+
+def _check_magnitude(x: float, info: ValidationInfo) -> float:
+    bound = _limits_of(info).max_magnitude
+    if not abs(x) <= bound:
+        raise ValueError(f"{x:g} is out of range: the magnitude is at most {bound:g}")
+    return x
+
+
+def _check_vector(
+    v: tuple[float, float, float], info: ValidationInfo
+) -> tuple[float, float, float]:
     if not all(math.isfinite(c) for c in v):
         raise ValueError("every component must be a finite number")
+    bound = _limits_of(info).max_magnitude
+    for c in v:
+        if abs(c) > bound:
+            raise ValueError(
+                f"the component {c:g} is out of range: a component's magnitude is at most {bound:g}"
+            )
     return (_plain_zero(v[0]), _plain_zero(v[1]), _plain_zero(v[2]))
 
 
-def _check_direction(v: tuple[float, float, float]) -> tuple[float, float, float]:
-    v = _check_vector(v)
-    if math.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2) < 1e-12:
+def _check_direction(
+    v: tuple[float, float, float], info: ValidationInfo
+) -> tuple[float, float, float]:
+    v = _check_vector(v, info)
+    if math.hypot(*v) < 1e-12:
         raise ValueError("the vector must not be zero")
     return v
 
@@ -119,15 +150,20 @@ def _vector_from_list(v: Any) -> Any:
     return v
 
 
-FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+#: a finite number of the geometry (pitch, constant quantity), at most ``Limits.max_magnitude``
+Magnitude = Annotated[float, Field(allow_inf_nan=False), AfterValidator(_check_magnitude)]
 _Triple = tuple[float, float, float]
 Point = Annotated[_Triple, BeforeValidator(_vector_from_list), AfterValidator(_check_vector)]
 Direction = Annotated[_Triple, BeforeValidator(_vector_from_list), AfterValidator(_check_direction)]
 Id = Annotated[str, Field(min_length=1, max_length=200, pattern=r"^[^\s#]+$")]
+#: ids of two (or three) axes, written as a list
+_IdPair = Annotated[tuple[Id, Id], BeforeValidator(_from_list)]
+_IdTriple = Annotated[tuple[Id, Id, Id], BeforeValidator(_from_list)]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    # strict: a number is a number (not "0"), a boolean true or false (not "yes" or 1)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=True)
 
 
 class Axis(_Strict):
@@ -146,21 +182,21 @@ class _JointBody(_Strict):
     type: JointType
     actuated: bool = False
     axis: Axis | None = None
-    axes: tuple[Axis, Axis] | None = None
+    axes: Annotated[tuple[Axis, Axis], BeforeValidator(_from_list)] | None = None
     centre: Point | None = None
-    pitch: FiniteFloat | None = None
+    pitch: Magnitude | None = None
     normal: Direction | None = None
     point: Point | None = None
 
     @field_validator("type", mode="before")
     @classmethod
     def _known_type(cls, v: Any) -> Any:
-        if isinstance(v, str) and v.upper() in JointType.__members__ and v != v.upper():
-            return v.upper()
-        if not isinstance(v, str) or v not in JointType.__members__:
-            known = ", ".join(t.value for t in JointType)
-            raise ValueError(f"unknown joint type {v!r} (expected one of {known})")
-        return v
+        if isinstance(v, JointType):
+            return v
+        if isinstance(v, str) and v.upper() in JointType.__members__:
+            return JointType(v.upper())
+        known = ", ".join(t.value for t in JointType)
+        raise ValueError(f"unknown joint type {v!r} (expected one of {known})")
 
     @field_validator("pitch")
     @classmethod
@@ -312,11 +348,11 @@ class Quantity(_Strict):
     three axes (m, along the middle one, between its common normals with the other
     two; signed along the middle axis' direction), or a constant ``value``."""
 
-    distance: tuple[Id, Id] | None = None
-    angle: tuple[Id, Id] | None = None
-    ratio: tuple[Id, Id] | None = None
-    offset: tuple[Id, Id, Id] | None = None
-    value: FiniteFloat | None = None
+    distance: _IdPair | None = None
+    angle: _IdPair | None = None
+    ratio: _IdPair | None = None
+    offset: _IdTriple | None = None
+    value: Magnitude | None = None
 
     @model_validator(mode="after")
     def _one(self) -> Quantity:
@@ -561,17 +597,229 @@ def leg_letters(types: Iterable[tuple[JointType | str, bool]]) -> str:
 
 
 # ---------------------------------------------------------------------------
+# Document values
+
+#: characters no text of a document holds: lone surrogates (not text at all) and the
+#: C0 control characters but tab, line feed and carriage return (PostgreSQL refuses NUL)
+_BAD_CHARACTER = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff]")
+_ESCAPED = re.compile(r'["\\\t\n\r]')
+#: what a text may hold that costs more than one byte as JSON, or is refused
+_SPECIAL = re.compile('["\\\\\x00-\x1f\ud800-\udfff]')
+#: problems with values reported at most, per document
+_MAX_VALUE_PROBLEMS = 20
+
+#: where a value is: (where its container is, its key or index); None for the document
+_Path = tuple[Any, str | int] | None
+
+
+def _escaped(text: str) -> str:
+    """``text`` with the characters no document holds written as ``\\uXXXX``."""
+    return _BAD_CHARACTER.sub(lambda m: f"\\u{ord(m.group()):04x}", text)
+
+
+def _path_text(path: _Path) -> str:
+    """A path as a field name: ``metadata.tags[2]``."""
+    keys: list[str | int] = []
+    while path is not None:
+        path, key = path
+        keys.append(key)
+    return field_name(keys[::-1])
+
+
+def _text_problem(text: str) -> str | None:
+    """What is wrong with a text of a document, or None."""
+    found = _BAD_CHARACTER.search(text)
+    if found is None:
+        return None
+    code = ord(found.group())
+    at = f"(character {found.start() + 1})"
+    if 0xD800 <= code <= 0xDFFF:
+        return f"a lone surrogate U+{code:04X} {at} is not text"
+    return f"the control character U+{code:04X} {at} is not allowed in text"
+
+
+def _text_size(text: str) -> int:
+    """Bytes of ``text`` as a JSON string (UTF-8, quotes and escapes included)."""
+    size = len(text) if text.isascii() else len(text.encode("utf-8", "surrogatepass"))
+    if _ESCAPED.search(text) is not None:
+        size += len(_ESCAPED.findall(text))
+    return size + 2
+
+
+def _integer_size(value: int) -> int:
+    if value.bit_length() <= 10_000:  # about 3000 digits: Python converts up to 4300
+        return len(str(value))
+    return int(value.bit_length() * 0.30103) + 2  # the digits, without converting
+
+
+def check_document_value(
+    data: Any, *, limits: Limits = DEFAULT_LIMITS, source: str | None = None
+) -> None:
+    """Check every value of a document before anything reads it.
+
+    Walks ``data`` (mappings, lists and their contents, keys included) once, with a
+    stack no deeper than ``limits.max_depth`` and no more steps than
+    ``limits.max_document_bytes``, so a shared or cyclic structure (YAML aliases)
+    costs no more than its bound. Raises :class:`LimitExceededError` when the
+    document is nested deeper than ``limits.max_depth`` or is larger than
+    ``limits.max_document_bytes`` as compact JSON (UTF-8), and :class:`DesignError`
+    naming each field (up to 20) whose text holds a lone surrogate or a control
+    character other than tab, line feed and carriage return, whose key is not text,
+    whose number is NaN or infinite, or whose value is not a JSON value (dates and
+    times, as YAML reads them, count as text).
+    """
+    where = f"{source}: " if source else ""
+    budget = limits.max_document_bytes
+    max_depth = limits.max_depth
+    problems: list[Problem] = []
+
+    def problem(path: _Path, message: str) -> None:
+        if len(problems) < _MAX_VALUE_PROBLEMS:
+            problems.append(Problem(_path_text(path), message))
+
+    def too_large(path: _Path) -> LimitExceededError:
+        while path is not None and path[0] is not None:
+            path = path[0]  # the top-level key it ran over in
+        message = f"the document exceeds the limit of {budget} bytes (as JSON)"
+        return LimitExceededError(
+            f"{where}the document is larger than the limit of {budget} bytes (as JSON)",
+            [Problem(_path_text(path), message)],
+        )
+
+    size = 0
+    # open containers: (their items, whether they are a mapping's, their path); the
+    # first holds the document itself, under no key
+    stack: list[tuple[Iterator[tuple[Any, Any]], bool, _Path]] = [
+        (iter([(None, data)]), False, None)
+    ]
+    while stack:
+        items, mapping, parent = stack[-1]
+        for key, value in items:
+            if mapping:
+                if isinstance(key, str):
+                    if _SPECIAL.search(key) is None and key.isascii():
+                        size += len(key) + 2
+                    else:
+                        size += _text_size(key)
+                        wrong = _text_problem(key)
+                        if wrong is not None:
+                            problem((parent, key), f"the key: {wrong}")
+                else:
+                    wrong = f"a key is text, not {_kind_of(key)}"
+                    key = repr(key)
+                    size += len(key) + 2
+                    problem((parent, key), wrong)
+            if isinstance(value, str):
+                if _SPECIAL.search(value) is None and value.isascii():
+                    size += len(value) + 2
+                else:
+                    size += _text_size(value)
+                    wrong = _text_problem(value)
+                    if wrong is not None:
+                        problem(parent if key is None else (parent, key), wrong)
+            elif value is True or value is None:
+                size += 4
+            elif value is False:
+                size += 5
+            elif isinstance(value, int):
+                size += _integer_size(value)
+            elif isinstance(value, float):
+                if math.isfinite(value):
+                    size += len(repr(value))
+                else:
+                    size += 4
+                    problem(
+                        parent if key is None else (parent, key), f"{value} is not a finite number"
+                    )
+            elif isinstance(value, Mapping | list | tuple):
+                path = parent if key is None else (parent, key)
+                if len(stack) > max_depth:
+                    field = _path_text(path)
+                    raise LimitExceededError(
+                        f"{where}the document is nested deeper than {max_depth} levels at {field}",
+                        [Problem(field, f"nested deeper than the limit of {max_depth} levels")],
+                    )
+                # brackets, commas and colons
+                if isinstance(value, Mapping):
+                    size += max(2, 1 + 2 * len(value))
+                    stack.append((iter(value.items()), True, path))
+                else:
+                    size += max(2, 1 + len(value))
+                    stack.append((enumerate(value), False, path))
+                if size > budget:
+                    raise too_large(path)
+                break  # into the container just opened
+            elif isinstance(value, datetime.date | datetime.time):
+                size += len(value.isoformat()) + 2
+            else:
+                problem(
+                    parent if key is None else (parent, key),
+                    f"a {type(value).__name__} is not a value of a document",
+                )
+            if size > budget:
+                raise too_large(parent if key is None else (parent, key))
+        else:
+            stack.pop()  # every item read
+    if problems:
+        raise DesignError(problems, source)
+
+
+# ---------------------------------------------------------------------------
 # Parsing
 
 
-def _field(loc: Sequence[int | str]) -> str:
+def field_name(loc: Sequence[int | str]) -> str:
+    """The field at ``loc`` (keys and indexes from the document down): ``joints[2].axis``.
+
+    Characters no document may hold (see :func:`check_document_value`) are written
+    as ``\\uXXXX``, so that the name itself is always printable text.
+    """
     out = ""
     for part in loc:
         if isinstance(part, int):
             out += f"[{part}]"
         else:
-            out += f".{part}" if out else str(part)
+            text = _escaped(str(part))
+            out += f".{text}" if out else text
     return out
+
+
+#: what a field of each strict type takes (pydantic's error types)
+_EXPECTED = {
+    "float_type": "a number",
+    "int_type": "an integer",
+    "bool_type": "true or false",
+    "string_type": "text",
+    "list_type": "a list",
+    "tuple_type": "a list",
+    "dict_type": "a mapping",
+    "model_type": "a mapping",
+}
+
+
+def _kind_of(value: Any) -> str:
+    """A value's JSON kind in words, with the value when it is short: ``the text '0'``."""
+    if isinstance(value, str):
+        return f"the text {value!r}" if len(value) <= 40 else "text"
+    if isinstance(value, bool):
+        return f"the boolean {str(value).lower()}"
+    if isinstance(value, int):
+        return f"the integer {value}" if -(10**18) < value < 10**18 else "an integer"
+    if isinstance(value, float):
+        return f"the number {value!r}"
+    if value is None:
+        return "null"
+    if isinstance(value, Mapping):
+        return "a mapping"
+    if isinstance(value, list | tuple):
+        return "a list"
+    return f"a {type(value).__name__}"
+
+
+def _type_message(error_type: str, value: Any) -> str:
+    if error_type == "float_type" and isinstance(value, int) and not isinstance(value, bool):
+        return "the integer is out of the range of numbers"  # past 1.8e308: no float holds it
+    return f"expected {_EXPECTED[error_type]}, got {_kind_of(value)}"
 
 
 def _problems_from_pydantic(exc: PydanticValidationError) -> list[Problem]:
@@ -585,7 +833,9 @@ def _problems_from_pydantic(exc: PydanticValidationError) -> list[Problem]:
             msg = msg[len("Value error, ") :]
         if err["type"] == "extra_forbidden":
             msg = "unknown field"
-        problems.append(Problem(_field(loc), msg))
+        elif err["type"] in _EXPECTED:
+            msg = _type_message(err["type"], err.get("input"))
+        problems.append(Problem(field_name(loc), msg))
     # one message per field and text
     seen: set[tuple[str, str]] = set()
     unique = []
@@ -702,10 +952,15 @@ def parse_design(
     ``source`` (a file name, an import position) prefixes the error message.
     Raises :class:`DesignError` listing every problem, or :class:`LimitExceededError`
     when the document is larger than ``limits`` allow (checked first, before any
-    other work).
+    other work): every value first (:func:`check_document_value`: size, depth,
+    text, finite numbers), then the joints and links. Types are strict (a number
+    is not text, a boolean is ``true`` or ``false``) and every number of the
+    geometry is at most ``limits.max_magnitude`` in magnitude.
     """
     if not isinstance(data, Mapping):
         raise DesignError([Problem("", "a design document is a mapping (an object)")], source)
+    check_document_value(data, limits=limits, source=source)
+    context = {"limits": limits}
     n_joints = _count_joints(data)
     if n_joints > limits.max_joints:
         raise LimitExceededError(
@@ -714,7 +969,7 @@ def parse_design(
             [Problem("joints", f"{n_joints} joints exceed the limit of {limits.max_joints}")],
         )
     try:
-        doc = Document.model_validate(dict(data))
+        doc = Document.model_validate(dict(data), context=context)
     except PydanticValidationError as exc:
         raise DesignError(_problems_from_pydantic(exc), source) from None
 
@@ -741,7 +996,7 @@ def parse_design(
     joints: list[Joint] = []
     for body, path in zip(joint_dicts, paths, strict=True):
         try:
-            joints.append(Joint.model_validate(body))
+            joints.append(Joint.model_validate(body, context=context))
         except PydanticValidationError as exc:  # a rotated copy can still fail a check
             problems.extend(
                 Problem(f"{path}.{p.field}" if p.field else path, p.message)

@@ -141,21 +141,21 @@ def test_unknown_suffix(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize(
-    ("name", "text", "fmt"),
+    ("name", "text", "position", "fmt"),
     [
-        ("broken.yaml", "name: [unclosed\njoints: x\n", "YAML"),
-        ("tabs.yml", "name: x\n\tjoints: []\n", "YAML"),
-        ("broken.json", '{"name": "x",}', "JSON"),
-        ("broken.jsonl", '{"name": "a"}\n{"name": \n', "JSONL"),
+        ("broken.yaml", "name: [unclosed\njoints: x\n", "#1", "YAML"),
+        ("tabs.yml", "name: x\n\tjoints: []\n", "#1", "YAML"),
+        ("broken.json", '{"name": "x",}', "#1", "JSON"),
+        ("broken.jsonl", '{"name": "a"}\n{"name": \n', ":2", "JSON"),
     ],
 )
-def test_malformed_file(tmp_path: Path, name: str, text: str, fmt: str) -> None:
+def test_malformed_file(tmp_path: Path, name: str, text: str, position: str, fmt: str) -> None:
     path = write(tmp_path / name, text)
     with pytest.raises(InputFormatError) as info:
         list(read_documents(path))
     message = str(info.value)
-    assert message.startswith(f"{path}: not valid {fmt}")
-    assert name in message
+    assert message.startswith(f"{path}{position}: not valid {fmt}")
+    assert info.value.problems[0].field == f"{path}{position}"
 
 
 def test_missing_file(tmp_path: Path) -> None:
@@ -167,6 +167,55 @@ def test_missing_file(tmp_path: Path) -> None:
 def test_parse_text_with_unknown_format() -> None:
     with pytest.raises(InputFormatError, match=r"^pasted: unknown format 'toml'"):
         list(parse_text('name = "x"', "toml", "pasted"))
+
+
+@pytest.mark.parametrize(
+    ("fmt", "text", "position"),
+    [
+        ("json", "[" * 5000 + "]" * 5000, "pasted#1"),
+        ("jsonl", '{"name": "a"}\n' + "[" * 5000 + "]" * 5000 + "\n", "pasted:2"),
+        ("yaml", "name: a\n---\nx: " + "[" * 5000 + "]" * 5000 + "\n", "pasted#2"),
+    ],
+)
+def test_parse_text_refuses_a_document_nested_too_deep(fmt: str, text: str, position: str) -> None:
+    """JSON nested thousands deep raised RecursionError out of parse_text."""
+    with pytest.raises(InputFormatError) as info:
+        list(parse_text(text, fmt, "pasted"))
+    assert info.value.problems[0].field == position
+    assert "nested deeper than the limit of 64 levels" in str(info.value)
+
+
+def test_the_size_limit_is_per_document_not_per_file(tmp_path: Path) -> None:
+    docs = [two_r(f"arm {i}") for i in range(40)]
+    size = len(json.dumps(docs[0]))
+    path = write(tmp_path / "arms.json", json.dumps(docs))
+    limits = Limits(max_document_bytes=2 * size)
+    assert len(list(read_designs(path, limits=limits))) == 40
+    big = two_r("big")
+    big["metadata"] = {"notes": ["x" * 100] * (size // 50)}
+    write(tmp_path / "big.json", json.dumps([two_r("small"), big]))
+    designs = read_designs(tmp_path / "big.json", limits=limits)
+    assert next(designs).name == "small"
+    with pytest.raises(LimitExceededError) as info:
+        next(designs)
+    assert str(info.value).startswith(f"{tmp_path / 'big.json'}#2: the document is larger")
+    assert info.value.problems[0].field == "metadata"
+
+
+def test_read_documents_passes_its_limits_on(tmp_path: Path) -> None:
+    path = write(tmp_path / "alias.yaml", "a: &a [1, 2]\nb: [*a, *a, *a]\n")
+    assert list(read_documents(path)) == [(str(path), {"a": [1, 2], "b": [[1, 2]] * 3})]
+    with pytest.raises(InputFormatError, match=r"alias\.yaml#1: more than the limit of 2 aliases"):
+        list(read_documents(path, limits=Limits(max_aliases=2)))
+
+
+def test_a_file_holding_a_yaml_alias_bomb_is_refused(tmp_path: Path) -> None:
+    levels = ['a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]']
+    for previous, name in zip("abcdefgh", "bcdefghi", strict=True):
+        levels.append(f"{name}: &{name} [{','.join([f'*{previous}'] * 9)}]")
+    path = write(tmp_path / "bomb.yaml", "\n".join(levels) + "\n")
+    with pytest.raises(InputFormatError, match="larger than the limit of 1048576 bytes"):
+        list(read_designs(path))
 
 
 # --------------------------------------------------------------------------- loading designs

@@ -250,6 +250,186 @@ def test_non_finite_pitch() -> None:
     only_problem(doc, "joints[1].pitch", "finite")
 
 
+@pytest.mark.parametrize(
+    ("edit", "field", "fragment"),
+    [
+        (lambda d: d["joints"][2]["axis"].update(point=["0", 0, 0]), "joints[2].axis.point[0]",
+         "expected a number, got the text '0'"),
+        (lambda d: d["joints"][2]["axis"].update(direction=[0, True, 0]),
+         "joints[2].axis.direction[1]", "expected a number, got the boolean true"),
+        (lambda d: d["joints"][0].update(actuated="yes"), "joints[0].actuated",
+         "expected true or false, got the text 'yes'"),
+        (lambda d: d["joints"][0].update(actuated=1), "joints[0].actuated",
+         "expected true or false, got the integer 1"),
+        (lambda d: d.update(name=7), "name", "expected text, got the integer 7"),
+        (lambda d: d.update(references="Hunt 1978"), "references",
+         "expected a list, got the text 'Hunt 1978'"),
+        (lambda d: d.update(expected={"dof": "1", "source": "x"}), "expected.dof",
+         "expected an integer, got the text '1'"),
+        (lambda d: d.update(expected={"dof": 1.0, "source": "x"}), "expected.dof",
+         "expected an integer, got the number 1.0"),
+        (lambda d: d["joints"][1].update(type="H", pitch="0.1"), "joints[1].pitch",
+         "expected a number, got the text '0.1'"),
+    ],
+)  # fmt: skip
+def test_types_are_strict(edit: Any, field: str, fragment: str) -> None:
+    """Numbers are numbers and booleans true or false: nothing is coerced from text."""
+    doc = four_bar()
+    edit(doc)
+    only_problem(doc, field, fragment)
+
+
+def test_repeat_count_written_as_text_is_refused() -> None:
+    doc = planar_3rrr()
+    doc["legs"][0]["repeat"]["count"] = "3"
+    only_problem(doc, "legs[0].repeat.count", "expected an integer, got the text '3'")
+
+
+def test_lists_and_tuples_are_both_accepted_where_a_fixed_length_is_meant() -> None:
+    as_lists = mixed_chain()
+    as_tuples = mixed_chain()
+    as_tuples["joints"][1]["axes"] = tuple(as_tuples["joints"][1]["axes"])
+    as_tuples["joints"][0]["links"] = ("base", "a")
+    assert canonical_json(parse_design(as_lists)) == canonical_json(parse_design(as_tuples))
+
+
+@pytest.mark.parametrize(
+    ("edit", "field"),
+    [
+        (lambda d: d["joints"][2]["axis"].update(direction=[1e200, 0, 0]),
+         "joints[2].axis.direction"),
+        (lambda d: d["joints"][2]["axis"].update(direction=[-1e200, 1e200, 1e200]),
+         "joints[2].axis.direction"),
+        (lambda d: d["joints"][3]["axis"].update(point=[0, 0, 1e200]), "joints[3].axis.point"),
+        (lambda d: d["joints"][1].update(type="H", pitch=1e200), "joints[1].pitch"),
+        (lambda d: d["joints"][0]["axis"].update(point=[0, 0, 10**400]),
+         "joints[0].axis.point[2]"),
+    ],
+)  # fmt: skip
+def test_huge_numbers_are_refused_without_overflow(edit: Any, field: str) -> None:
+    """A component of 1e200 used to overflow squaring a direction; warnings are errors."""
+    doc = four_bar()
+    edit(doc)
+    problem = only_problem(doc, field, "out of")
+    assert "out of range" in problem.message or "out of the range" in problem.message
+
+
+def test_magnitude_bound_is_the_limit() -> None:
+    doc = four_bar()
+    doc["joints"][3]["axis"]["point"] = [1e9, 0, 0]
+    assert parse_design(doc).joints[3].axis.point == (1e9, 0.0, 0.0)  # type: ignore[union-attr]
+    doc["joints"][3]["axis"]["point"] = [1.001e9, 0, 0]
+    problem = only_problem(doc, "joints[3].axis.point", "1.001e+09")
+    assert "at most 1e+09" in problem.message
+    assert parse_design(doc, limits=Limits(max_magnitude=1e10)).name == "Planar four-bar"
+
+
+def test_magnitude_bound_applies_to_the_copies_of_a_repeated_leg() -> None:
+    doc = planar_3rrr()
+    # the written leg is within the bound; its copy turned by 120 degrees about a far
+    # point lands past it
+    doc["legs"][0]["repeat"]["point"] = [9e8, 0, 0]
+    doc["legs"][0]["joints"][0]["axis"]["point"] = [-9e8, 0, 0]
+    err = design_error(doc)
+    assert_problem(err, "legs[0].joints[0].axis.point", "out of range")
+
+
+def test_metric_constant_past_the_bound() -> None:
+    doc = four_bar()
+    doc["constraints"] = [
+        {"relation": "metric", "equal": [{"distance": ["J1", "J3"]}, {"value": 1e300}]}
+    ]
+    only_problem(doc, "constraints[0].equal[1].value", "out of range")
+
+
+@pytest.mark.parametrize(
+    ("edit", "field", "fragment"),
+    [
+        (lambda d: d.update(metadata={"x": math.nan}), "metadata.x", "nan is not a finite"),
+        (lambda d: d.update(metadata={"x": [1, {"y": -math.inf}]}), "metadata.x[1].y",
+         "-inf is not a finite"),
+        (lambda d: d.update(metadata={"\ud800": 1}), "metadata.\\ud800",
+         "the key: a lone surrogate U+D800"),
+        (lambda d: d.update(metadata={"a": "a\u0000b"}), "metadata.a",
+         "the control character U+0000 (character 2)"),
+        (lambda d: d.update(metadata={"tags": ["ok", "bell\u0007"]}), "metadata.tags[1]",
+         "control character U+0007"),
+        (lambda d: d.update(name="four\u001bbar"), "name", "control character U+001B"),
+        (lambda d: d["joints"][0].update(id="J\udfff"), "joints[0].id", "lone surrogate"),
+        (lambda d: d.update(references=["Hunt\x00"]), "references[0]", "U+0000"),
+        (lambda d: d.update(metadata={1: "one"}), "metadata.1",
+         "a key is text, not the integer 1"),
+        (lambda d: d.update(metadata={"raw": b"bytes"}), "metadata.raw",
+         "a bytes is not a value of a document"),
+    ],
+)  # fmt: skip
+def test_every_value_of_the_document_is_checked(edit: Any, field: str, fragment: str) -> None:
+    """Lone surrogates were stored and could not be read back; NUL was refused by
+    PostgreSQL; NaN in metadata failed with no field named."""
+    doc = four_bar()
+    edit(doc)
+    problem = only_problem(doc, field, fragment)
+    json.dumps(problem.as_dict(), ensure_ascii=False).encode("utf-8")  # printable as given
+
+
+def test_tab_newline_and_carriage_return_are_text() -> None:
+    doc = four_bar()
+    doc["description"] = "line one\r\n\tline two"
+    doc["metadata"] = {"note": "a\tb\nc", "dates": "2024-01-01"}
+    assert parse_design(doc).description == "line one\r\n\tline two"
+
+
+def test_value_problems_are_reported_together() -> None:
+    doc = four_bar()
+    doc["metadata"] = {"a": math.nan, "b": "x\x00", "c": [math.inf]}
+    err = design_error(doc)
+    assert [p.field for p in err.problems] == ["metadata.a", "metadata.b", "metadata.c[0]"]
+
+
+def test_document_nested_deeper_than_the_limit() -> None:
+    deep: Any = "bottom"
+    for _ in range(63):  # the document itself is level 1, metadata level 2
+        deep = [deep]
+    doc = four_bar()
+    doc["metadata"] = {"deep": deep}
+    with pytest.raises(LimitExceededError) as info:
+        parse_design(doc)
+    problem = assert_problem(info.value, "metadata.deep" + "[0]" * 62, "limit of 64 levels")
+    assert problem.field.endswith("[0]")
+    doc["metadata"] = {"deep": deep[0]}  # 64 levels
+    assert parse_design(doc).metadata["deep"] == deep[0]
+
+
+def test_a_cycle_is_refused_by_its_depth() -> None:
+    loop: list[Any] = []
+    loop.append(loop)
+    doc = four_bar()
+    doc["metadata"] = {"loop": loop}
+    with pytest.raises(LimitExceededError, match="nested deeper than 64 levels"):
+        parse_design(doc)
+
+
+def test_document_larger_than_the_limit_counts_shared_values_each_time() -> None:
+    """A value shared many times (as YAML aliases make) counts at its expanded size."""
+    doc = four_bar()
+    chunk = "x" * 1000
+    doc["metadata"] = {"copies": [chunk] * 2000}  # 2 MB as JSON, 2000 references in memory
+    with pytest.raises(LimitExceededError) as info:
+        parse_design(doc, source="bomb.yaml")
+    assert str(info.value).startswith("bomb.yaml: the document is larger than the limit of")
+    assert_problem(info.value, "metadata", "exceeds the limit of 1048576 bytes")
+    doc["metadata"] = {"copies": [chunk] * 900}
+    assert len(parse_design(doc).metadata["copies"]) == 900
+
+
+def test_document_size_is_its_compact_json() -> None:
+    doc = four_bar()
+    size = len(json.dumps(doc, separators=(",", ":"), ensure_ascii=False).encode("utf-8"))
+    assert parse_design(doc, limits=Limits(max_document_bytes=size)).name == "Planar four-bar"
+    with pytest.raises(LimitExceededError):
+        parse_design(doc, limits=Limits(max_document_bytes=size - 1))
+
+
 # --------------------------------------------------------------------------- geometry per type
 
 

@@ -22,11 +22,20 @@ position and whose single problem has the position as its ``field``. With an
 ``on_error`` callback, an input that cannot be read any further (a malformed
 JSON Lines record, a file of a folder, a zip member, a table) is passed to it
 and skipped, and reading continues with the next one.
+
+Text is decoded by :mod:`catalog.io.safe_load` within ``limits``
+(:class:`~catalog.limits.Limits`): a document (an element of the JSON array, a
+JSON Lines record, a YAML document) whose text is longer than
+``max_document_text`` characters is refused before the rest of it is read, and
+so is one nested deeper than ``max_depth``; a YAML document is also held to
+``max_aliases`` and to ``max_document_bytes`` with every alias expanded. Each
+of these is malformed input at the document's position: the stream is not read
+past it. (The size of a document's data, ``max_document_bytes``, is checked by
+``load_design`` document by document.)
 """
 
 from __future__ import annotations
 
-import codecs
 import io
 import json
 import zipfile
@@ -35,9 +44,17 @@ from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path, PurePosixPath
 from typing import IO, Any, Literal, get_args
 
-import yaml
-
-from catalog.errors import InputFormatError, Problem
+from catalog.errors import InputFormatError
+from catalog.io.safe_load import (
+    CHUNK_SIZE,
+    JsonDecoder,
+    JsonRefusedError,
+    input_error,
+    load_json,
+    load_yaml_documents,
+    text_chunks,
+)
+from catalog.limits import DEFAULT_LIMITS, Limits
 
 __all__ = [
     "CHUNK_SIZE",
@@ -61,9 +78,6 @@ PathFormat = Literal["auto", "json", "jsonl", "yaml", "serroblib", "urdf"]
 STREAM_FORMATS: tuple[str, ...] = get_args(StreamFormat)
 PATH_FORMATS: tuple[str, ...] = get_args(PathFormat)
 
-#: characters (text streams) or bytes (binary streams) read at a time
-CHUNK_SIZE = 64 * 1024
-
 #: suffixes of design files, by format
 DESIGN_SUFFIXES: dict[str, StreamFormat] = {
     ".yaml": "yaml",
@@ -82,59 +96,34 @@ _WHITESPACE = " \t\n\r"
 _BOM = "\ufeff"
 
 
-def input_error(position: str, message: str) -> InputFormatError:
-    """An :class:`InputFormatError` at ``position``: ``"<position>: <message>"``."""
-    return InputFormatError(f"{position}: {message}", [Problem(position, message)])
-
-
 def position_of(error: InputFormatError) -> str:
     """The position an error of this module (or of the SerRobLib reader) names."""
     return error.problems[0].field if error.problems else ""
 
 
-# --- chunks of text ------------------------------------------------------------------
+# --- lines of text ------------------------------------------------------------------
 
 
-def _text_chunks(stream: IO[Any], source: str, chunk_size: int) -> Iterator[str]:
-    """The stream's text, chunk by chunk (binary streams decoded as UTF-8, BOM dropped)."""
-    decoder: codecs.IncrementalDecoder | None = None
-    first = True
-    while True:
-        chunk = stream.read(chunk_size)
-        if isinstance(chunk, bytes | bytearray | memoryview):
-            if decoder is None:
-                decoder = codecs.getincrementaldecoder("utf-8-sig")()
-            final = not chunk
-            try:
-                text = decoder.decode(bytes(chunk), final=final)
-            except UnicodeDecodeError as exc:
-                raise input_error(source, f"not UTF-8 text: {exc.reason}") from None
-        elif isinstance(chunk, str):
-            final = not chunk
-            text = chunk
-            if first and text.startswith(_BOM):
-                text = text[1:]
-        else:
-            raise TypeError(f"{source}: the stream returned {type(chunk).__name__}, not text")
-        first = False
-        if text:
-            yield text
-        if final:
-            return
-
-
-def _lines(stream: IO[Any], source: str, chunk_size: int) -> Iterator[tuple[int, str]]:
-    """``(line number, line)`` from 1, split on ``\\n`` only (as JSON Lines is)."""
+def _lines(
+    stream: IO[Any], source: str, chunk_size: int, max_length: int
+) -> Iterator[tuple[int, str | None]]:
+    """``(line number, line)`` from 1, split on ``\\n`` only (as JSON Lines is); a line
+    longer than ``max_length`` characters is ``None``, and is not kept while it is read."""
     pending = ""
+    skipping = False  # in a line already too long
     number = 0
-    for chunk in _text_chunks(stream, source, chunk_size):
+    for chunk in text_chunks(stream, source, chunk_size):
         pending += chunk
         *complete, pending = pending.split("\n")
         for line in complete:
             number += 1
-            yield number, line
-    if pending:
-        yield number + 1, pending
+            yield number, None if skipping or len(line) > max_length else line
+            skipping = False
+        if len(pending) > max_length:
+            pending = ""
+            skipping = True
+    if pending or skipping:
+        yield number + 1, None if skipping else pending
 
 
 # --- JSON ------------------------------------------------------------------------------
@@ -144,17 +133,20 @@ class _JsonArrayReader:
     """The values of a JSON text: each element of a top-level array, or the one value.
 
     The text is read chunk by chunk into a buffer; each value is decoded with
-    :meth:`json.JSONDecoder.raw_decode` where it starts, and the consumed part of
-    the buffer is dropped. A value that does not fit in the buffer yet is
-    retried after reading as much again as is pending (so a large value costs
-    linear time, not quadratic).
+    :meth:`catalog.io.safe_load.JsonDecoder.raw_decode` where it starts (which
+    refuses a value nested too deep, ``NaN`` and a key given twice), and the
+    consumed part of the buffer is dropped. A value that
+    does not fit in the buffer yet is retried after reading as much again as is
+    pending (so a large value costs linear time, not quadratic), up to
+    ``limits.max_document_text`` characters: past them it is refused unread.
     """
 
-    def __init__(self, stream: IO[Any], source: str, chunk_size: int) -> None:
-        self.chunks = _text_chunks(stream, source, chunk_size)
+    def __init__(self, stream: IO[Any], source: str, chunk_size: int, limits: Limits) -> None:
+        self.chunks = text_chunks(stream, source, chunk_size)
         self.source = source
         self.chunk_size = chunk_size
-        self.decoder = json.JSONDecoder()
+        self.limits = limits
+        self.decoder = JsonDecoder(limits)
         self.buffer = ""
         self.pos = 0
         self.eof = False
@@ -218,17 +210,33 @@ class _JsonArrayReader:
     def _error(self, position: str, message: str, index: int) -> InputFormatError:
         return input_error(position, f"not valid JSON: {message} ({self._where(index)})")
 
+    def _too_long(self, position: str) -> InputFormatError:
+        limit = self.limits.max_document_text
+        return input_error(
+            position,
+            f"the document's text is longer than the limit of {limit} characters "
+            f"({self._where(self.pos)})",
+        )
+
     # values
 
     def _value(self, position: str) -> Any:
         """Decode the value starting at ``pos``, reading more text while it is incomplete."""
+        limit = self.limits.max_document_text
         while True:
             try:
                 value, end = self.decoder.raw_decode(self.buffer, self.pos)
+            except JsonRefusedError as exc:
+                raise input_error(position, f"{exc.msg} ({self._where(exc.pos)})") from None
             except json.JSONDecodeError as exc:
-                if self._fill(max(self.chunk_size, len(self.buffer) - self.pos)):
+                pending = len(self.buffer) - self.pos
+                if pending > limit:
+                    raise self._too_long(position) from None
+                if self._fill(min(max(self.chunk_size, pending), limit + 1 - pending)):
                     continue
                 raise self._error(position, exc.msg, exc.pos) from None
+            if end - self.pos > limit:
+                raise self._too_long(position)
             # A number may continue in text not read yet ("1" of "1e5", "1.5" of
             # "1.5e-3"): it is final once three more characters (or the end) are
             # buffered, the longest continuation the decoder could have left out.
@@ -286,23 +294,33 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool)
 
 
-def _iter_json(stream: IO[Any], source: str, chunk_size: int) -> Iterator[tuple[str, Any]]:
-    return iter(_JsonArrayReader(stream, source, chunk_size))
+def _iter_json(
+    stream: IO[Any], source: str, chunk_size: int, limits: Limits
+) -> Iterator[tuple[str, Any]]:
+    return iter(_JsonArrayReader(stream, source, chunk_size, limits))
 
 
 def _iter_jsonl(
-    stream: IO[Any], source: str, chunk_size: int, on_error: ErrorHandler | None
+    stream: IO[Any],
+    source: str,
+    chunk_size: int,
+    on_error: ErrorHandler | None,
+    limits: Limits,
 ) -> Iterator[tuple[str, Any]]:
-    for number, line in _lines(stream, source, chunk_size):
-        if not line.strip():
+    limit = limits.max_document_text
+    for number, line in _lines(stream, source, chunk_size, limit):
+        if line is not None and not line.strip():
             continue
         position = f"{source}:{number}"
         try:
-            document = json.loads(line)
-        except json.JSONDecodeError as exc:
-            error = input_error(position, f"not valid JSON: {exc.msg} (column {exc.colno})")
+            if line is None:
+                raise input_error(
+                    position, f"the record is longer than the limit of {limit} characters"
+                )
+            document = load_json(line, limits=limits, source=position)
+        except InputFormatError as error:
             if on_error is None:
-                raise error from None
+                raise
             on_error(position, error)
             continue
         yield position, document
@@ -311,22 +329,13 @@ def _iter_jsonl(
 # --- YAML ------------------------------------------------------------------------------
 
 
-def _iter_yaml(stream: IO[Any], source: str) -> Iterator[tuple[str, Any]]:
-    # PyYAML reads a file-like stream 1024 characters (or bytes) at a time and
-    # builds one document at a time; a binary stream is decoded by its BOM, UTF-8
-    # without one.
+def _iter_yaml(
+    stream: IO[Any], source: str, chunk_size: int, limits: Limits
+) -> Iterator[tuple[str, Any]]:
     count = 0
-    documents = yaml.safe_load_all(stream)
-    while True:
-        try:
-            document = next(documents)
-        except StopIteration:
-            return
-        except yaml.YAMLError as exc:
-            message = "; ".join(line.strip() for line in str(exc).splitlines() if line.strip())
-            raise input_error(f"{source}#{count + 1}", f"not valid YAML: {message}") from None
-        except UnicodeDecodeError as exc:
-            raise input_error(f"{source}#{count + 1}", f"not UTF-8 text: {exc.reason}") from None
+    for document in load_yaml_documents(
+        stream, limits=limits, source=source, chunk_size=chunk_size
+    ):
         count += 1
         if document is None:  # an empty document (a stray '---')
             continue
@@ -343,6 +352,7 @@ def iter_stream(
     *,
     chunk_size: int = CHUNK_SIZE,
     on_error: ErrorHandler | None = None,
+    limits: Limits = DEFAULT_LIMITS,
 ) -> Iterator[tuple[str, Any]]:
     """``(position, document)`` for each document of a binary (UTF-8) or text stream.
 
@@ -352,16 +362,17 @@ def iter_stream(
     ``source#n`` (json, yaml) and ``source:line`` (jsonl). Raises
     :class:`~catalog.errors.InputFormatError` naming the position of malformed
     input; with ``on_error``, a malformed JSON Lines record is passed to it and
-    skipped (the other formats cannot be read past an error).
+    skipped (the other formats cannot be read past an error). A document past
+    ``limits`` (its text, depth, YAML aliases and size) is malformed input.
     """
     if chunk_size < 1:
         raise ValueError("chunk_size must be at least 1")
     if fmt == "json":
-        return _iter_json(stream, source, chunk_size)
+        return _iter_json(stream, source, chunk_size, limits)
     if fmt == "jsonl":
-        return _iter_jsonl(stream, source, chunk_size, on_error)
+        return _iter_jsonl(stream, source, chunk_size, on_error, limits)
     if fmt == "yaml":
-        return _iter_yaml(stream, source)
+        return _iter_yaml(stream, source, chunk_size, limits)
     raise input_error(
         source, f"unknown format {fmt!r} (expected one of {', '.join(STREAM_FORMATS)})"
     )
@@ -478,12 +489,16 @@ def _is_archive(path: Path) -> bool:
 
 
 def _iter_file(
-    path: Path, fmt: StreamFormat | None, chunk_size: int, on_error: ErrorHandler | None
+    path: Path,
+    fmt: StreamFormat | None,
+    chunk_size: int,
+    on_error: ErrorHandler | None,
+    limits: Limits,
 ) -> Iterator[tuple[str, Any]]:
     """One design file or zip archive (``fmt``: the format of every document in it)."""
     source = str(path)
     if _is_archive(path):
-        yield from _iter_archive(path, fmt, chunk_size, on_error)
+        yield from _iter_archive(path, fmt, chunk_size, on_error, limits)
         return
     stream_format = fmt or format_of(path)
     try:
@@ -492,7 +507,7 @@ def _iter_file(
         raise input_error(source, f"cannot read: {exc.strerror}") from None
     with handle:
         yield from iter_stream(
-            handle, stream_format, source, chunk_size=chunk_size, on_error=on_error
+            handle, stream_format, source, chunk_size=chunk_size, on_error=on_error, limits=limits
         )
 
 
@@ -508,7 +523,11 @@ def _member_error(
 
 
 def _iter_archive(
-    path: Path, fmt: StreamFormat | None, chunk_size: int, on_error: ErrorHandler | None
+    path: Path,
+    fmt: StreamFormat | None,
+    chunk_size: int,
+    on_error: ErrorHandler | None,
+    limits: Limits,
 ) -> Iterator[tuple[str, Any]]:
     source = str(path)
     try:
@@ -533,7 +552,12 @@ def _iter_archive(
                 continue
             with member:
                 documents = iter_stream(
-                    member, member_format, where, chunk_size=chunk_size, on_error=on_error
+                    member,
+                    member_format,
+                    where,
+                    chunk_size=chunk_size,
+                    on_error=on_error,
+                    limits=limits,
                 )
                 try:
                     yield from _guarded(documents, on_error, where)
@@ -564,7 +588,11 @@ def _iter_serroblib(path: Path, on_error: ErrorHandler | None) -> Iterator[tuple
 
 
 def _iter_path(
-    path: Path, fmt: PathFormat, chunk_size: int, on_error: ErrorHandler | None
+    path: Path,
+    fmt: PathFormat,
+    chunk_size: int,
+    on_error: ErrorHandler | None,
+    limits: Limits,
 ) -> Iterator[tuple[str, Any]]:
     if fmt == "urdf":
         raise _urdf(str(path))
@@ -575,12 +603,12 @@ def _iter_path(
     if path.is_dir():
         children = sorted(p for p in path.rglob("*") if p.is_file() and _is_input_file(p))
         for child in children:
-            files = _iter_file(child, stream_format, chunk_size, on_error)
+            files = _iter_file(child, stream_format, chunk_size, on_error, limits)
             yield from _guarded(files, on_error, str(child))
         return
     if not path.exists():
         raise input_error(str(path), "no such file or directory")
-    yield from _iter_file(path, stream_format, chunk_size, on_error)
+    yield from _iter_file(path, stream_format, chunk_size, on_error, limits)
 
 
 def iter_paths(
@@ -589,6 +617,7 @@ def iter_paths(
     *,
     chunk_size: int = CHUNK_SIZE,
     on_error: ErrorHandler | None = None,
+    limits: Limits = DEFAULT_LIMITS,
 ) -> Iterator[tuple[str, Any]]:
     """``(position, document)`` for every document under ``paths``, streaming.
 
@@ -604,7 +633,8 @@ def iter_paths(
     input. With ``on_error``, an input that cannot be read on (a missing path, a
     file of a folder, a zip member, a table, a malformed JSON Lines record) is
     passed to ``on_error(position, error)`` and the next one is read; the
-    documents read before the error are kept.
+    documents read before the error are kept. Design files are read within
+    ``limits`` as :func:`iter_stream` reads them.
     """
     if fmt not in PATH_FORMATS:
         raise input_error(
@@ -613,9 +643,12 @@ def iter_paths(
     if chunk_size < 1:
         raise ValueError("chunk_size must be at least 1")
     for path in paths:
-        yield from _guarded(_iter_path(Path(path), fmt, chunk_size, on_error), on_error, str(path))
+        documents = _iter_path(Path(path), fmt, chunk_size, on_error, limits)
+        yield from _guarded(documents, on_error, str(path))
 
 
-def read_bytes(data: bytes, fmt: StreamFormat, source: str) -> Iterator[tuple[str, Any]]:
+def read_bytes(
+    data: bytes, fmt: StreamFormat, source: str, *, limits: Limits = DEFAULT_LIMITS
+) -> Iterator[tuple[str, Any]]:
     """:func:`iter_stream` over bytes in memory (a small request body, a test)."""
-    return iter_stream(io.BytesIO(data), fmt, source)
+    return iter_stream(io.BytesIO(data), fmt, source, limits=limits)
