@@ -80,3 +80,29 @@ class TimeBudgetExceededError(ManipcatError):
     """A computation (mobility analysis, search) ran past its configured time budget."""
 
     kind = "time-budget-exceeded"
+
+
+class BusyError(ManipcatError):
+    """The catalogue cannot take the work now: the database's write lock stayed
+    taken past the busy timeout, or the job queue is full. Trying again later
+    may succeed; ``retry_after`` is a suggested wait in seconds."""
+
+    kind = "busy"
+
+    def __init__(
+        self, message: str, problems: list[Problem] | None = None, *, retry_after: float = 1.0
+    ) -> None:
+        super().__init__(message, problems)
+        self.retry_after = retry_after
+
+
+class NotMigratedError(ManipcatError):
+    """The catalogue database is missing, empty, or not at the newest migration."""
+
+    kind = "not-migrated"
+
+
+class ReadOnlyError(ManipcatError):
+    """A write was asked of a catalogue opened read-only."""
+
+    kind = "read-only"

@@ -132,7 +132,7 @@ def test_migrations_apply_to_an_empty_database_and_agree_with_the_models(
     url = new_database()
     assert current_revision(url) is None
     upgrade(url)
-    assert current_revision(url) == head_revision() == "0001"
+    assert current_revision(url) == head_revision() == "0002"
     assert check(url) == []
     engine = make_engine(url)
     try:
@@ -160,10 +160,18 @@ def test_sqlite_engine_pragmas(tmp_path: Path) -> None:
         with engine.connect() as connection:
             pragma = connection.exec_driver_sql
             assert pragma("PRAGMA journal_mode").scalar() == "wal"
-            assert pragma("PRAGMA busy_timeout").scalar() == 5000
+            assert pragma("PRAGMA busy_timeout").scalar() == 30_000
             assert pragma("PRAGMA foreign_keys").scalar() == 1
     finally:
         engine.dispose()
+    engine = make_engine(f"sqlite:///{tmp_path / 'x.db'}", busy_timeout=2.5)
+    try:
+        with engine.connect() as connection:
+            assert connection.exec_driver_sql("PRAGMA busy_timeout").scalar() == 2500
+    finally:
+        engine.dispose()
+    with pytest.raises(ValueError, match="busy_timeout"):
+        make_engine(f"sqlite:///{tmp_path / 'x.db'}", busy_timeout=0)
     assert default_url() == "sqlite:///manipcat.db"
     assert normalise_url("postgresql://u@h/db").drivername == "postgresql+psycopg"
 

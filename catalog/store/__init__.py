@@ -1,9 +1,11 @@
 """The catalogue's storage: SQLAlchemy models, Alembic migrations and the repository.
 
 All SQL of the project lives in this package. ``database`` makes engines and
-migrates; ``models`` holds the tables; ``repository`` reads and writes them.
+migrates; ``models`` holds the tables; ``repository`` reads and writes them;
+``jobs`` runs import jobs on a bounded pool of threads.
 """
 
+from catalog.errors import BusyError, NotMigratedError, ReadOnlyError
 from catalog.store.database import (
     check,
     current_revision,
@@ -11,13 +13,16 @@ from catalog.store.database import (
     downgrade,
     head_revision,
     make_engine,
+    require_migrated,
     seeds_dir,
     upgrade,
 )
 from catalog.store.errors import ConflictError, InvalidQueryError, NotFoundError
+from catalog.store.jobs import JobRunner
 from catalog.store.repository import (
     Added,
     DesignRecord,
+    ImportInterruptedError,
     ImportReport,
     JobRecord,
     Repository,
@@ -26,12 +31,17 @@ from catalog.store.repository import (
 
 __all__ = [
     "Added",
+    "BusyError",
     "ConflictError",
     "DesignRecord",
+    "ImportInterruptedError",
     "ImportReport",
     "InvalidQueryError",
     "JobRecord",
+    "JobRunner",
     "NotFoundError",
+    "NotMigratedError",
+    "ReadOnlyError",
     "Repository",
     "check",
     "current_revision",
@@ -40,6 +50,7 @@ __all__ = [
     "find_isomorphic",
     "head_revision",
     "make_engine",
+    "require_migrated",
     "seeds_dir",
     "upgrade",
 ]

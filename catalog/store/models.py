@@ -121,7 +121,13 @@ class DesignRow(Base):
 
 
 class JobRow(Base):
-    """A bulk import: its progress counts and, when finished, its report."""
+    """A bulk import: its progress counts and, when finished, its report.
+
+    ``owner`` names the job runner that holds a queued or running job (host, pid
+    namespace, pid and a token of the runner); ``heartbeat_at`` is the last time
+    that runner said it was alive. A job whose heartbeat is stale, or whose owner
+    is known to be gone, is an orphan (``Repository.fail_orphaned_jobs``).
+    """
 
     __tablename__ = "jobs"
 
@@ -136,6 +142,8 @@ class JobRow(Base):
     report: Mapped[dict[str, Any] | None] = mapped_column(JSONData, nullable=True)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime)
     finished_at: Mapped[datetime | None] = mapped_column(UTCDateTime, nullable=True)
+    owner: Mapped[str | None] = mapped_column(String(200), nullable=True)
+    heartbeat_at: Mapped[datetime | None] = mapped_column(UTCDateTime, nullable=True)
 
     __table_args__ = (
         CheckConstraint(

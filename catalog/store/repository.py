@@ -18,6 +18,20 @@ Deduplication (``dedup``):
 Deduplicating writers are serialised (SQLite ``BEGIN IMMEDIATE``; a PostgreSQL
 advisory lock), so two concurrent imports of the same file store it once.
 
+Writers and crashes:
+
+- On SQLite the write transactions of one process take turns on one queue per
+  database file (:func:`catalog.store.database.serialised_writes`), and those of
+  other processes wait for the file's lock in SQLite's busy handler; a write
+  that does not get the lock within the engine's busy timeout raises
+  :class:`~catalog.errors.BusyError` (kind ``busy``), writing nothing.
+- An import stopped by an error raises :class:`ImportInterruptedError`, which
+  carries the :class:`ImportReport` up to then: what was committed (a per-item
+  import commits batch by batch) is never unreported.
+- A job's counts are written in the transaction that stores the rows they
+  count, so after a crash they are exact; :meth:`Repository.fail_orphaned_jobs`
+  marks the jobs a dead runner left queued or running as failed.
+
 Bulk imports (:meth:`Repository.import_items`) stream their input in batches:
 
 - ``all-or-nothing``: every item is validated and analysed first (the prepared
@@ -41,11 +55,12 @@ import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from datetime import date, datetime
+from datetime import date, datetime, timedelta
 from pathlib import Path
 from typing import IO, Any, Literal, NamedTuple, TypedDict, Unpack, get_args
 
-from sqlalchemy import ColumnElement, Engine, and_, delete, func, or_, select, update
+from sqlalchemy import ColumnElement, Engine, and_, delete, func, insert, or_, select, update
+from sqlalchemy.exc import DBAPIError
 from sqlalchemy.orm import InstrumentedAttribute, Session
 
 from catalog.analysis import analyze
@@ -56,8 +71,17 @@ from catalog.isomorphism import design_keys as library_design_keys
 from catalog.kinematics.motion import MobilityOptions
 from catalog.limits import DEFAULT_LIMITS, Limits
 from catalog.model import Design, canonical_json, content_hash
-from catalog.store.database import WRITE, lock_for_writing
+from catalog.store.database import (
+    WRITE,
+    busy_error,
+    is_busy,
+    is_read_only,
+    lock_for_writing,
+    read_only_error,
+    serialised_writes,
+)
 from catalog.store.errors import ConflictError, InvalidQueryError, NotFoundError
+from catalog.store.jobs import JOB_STALE_AFTER, owner_is_gone
 from catalog.store.models import JOB_STATUSES, DesignRow, JobRow, new_id, utcnow
 
 Dedup = Literal["none", "exact", "topology"]
@@ -68,6 +92,7 @@ JobStatus = Literal["queued", "running", "done", "failed"]
 DEDUP_MODES: tuple[str, ...] = get_args(Dedup)
 IMPORT_MODES: tuple[str, ...] = get_args(ImportMode)
 FINISHED = ("done", "failed")
+UNFINISHED = ("queued", "running")
 MAX_PAGE = 1000
 
 #: the level names of :meth:`Repository.by_key` and their key columns
@@ -78,7 +103,9 @@ KEY_COLUMNS: dict[str, InstrumentedAttribute[str]] = {
 }
 
 #: stored designs were checked against the limits when they were written
-_STORED_LIMITS = Limits(max_joints=10**9, max_links=10**9)
+_STORED_LIMITS = Limits(
+    max_joints=10**9, max_links=10**9, max_document_bytes=1 << 40, max_magnitude=1e300
+)
 
 
 # --- records handed out ----------------------------------------------------------
@@ -188,8 +215,12 @@ class JobRecord:
     report: dict[str, Any] | None
     created_at: datetime
     finished_at: datetime | None
+    owner: str | None = None
+    heartbeat_at: datetime | None = None
 
     def as_dict(self) -> dict[str, Any]:
+        """JSON-ready, without ``owner`` and ``heartbeat_at`` (they name a host and
+        a process of the server)."""
         return {
             "id": self.id,
             "kind": self.kind,
@@ -218,6 +249,8 @@ def _job_record(row: JobRow) -> JobRecord:
         report=row.report,
         created_at=row.created_at,
         finished_at=row.finished_at,
+        owner=row.owner,
+        heartbeat_at=row.heartbeat_at,
     )
 
 
@@ -274,6 +307,18 @@ class ImportReport:
         self.stored += 1
         self.stored_items.append({"position": position, "id": ident})
 
+    def _roll_back(self) -> None:
+        """Forget the stored items of a transaction that was rolled back, and the
+        duplicates that matched them."""
+        rolled_back = {item["id"] for item in self.stored_items}
+        self.duplicate_items[:] = [
+            d for d in self.duplicate_items if d["duplicate_of"] not in rolled_back
+        ]
+        self.duplicates = len(self.duplicate_items)
+        self.stored = 0
+        self.stored_items.clear()
+        self.committed = False
+
     def job_report(self) -> dict[str, Any]:
         """What a job keeps: the mode, the errors and the duplicates."""
         return {
@@ -297,6 +342,45 @@ class ImportReport:
             "duplicate_items": self.duplicate_items,
             "errors": self.errors,
         }
+
+
+class ImportInterruptedError(ManipcatError):
+    """An import stopped by an error after it started.
+
+    ``report`` is the :class:`ImportReport` up to the error: when
+    ``report.committed`` is true the items of ``report.stored_items`` are stored
+    (a per-item import commits batch by batch), else nothing of the import is.
+    ``cause`` is the error. The kind is the cause's for a domain error (``busy``
+    when the database's write lock was not had in time, ``invalid-input`` for an
+    unreadable item, ...), else ``import-interrupted``; ``retry_after`` is the
+    cause's suggested wait (seconds) or None. :meth:`as_dict` adds the report.
+    """
+
+    kind = "import-interrupted"
+
+    def __init__(self, report: ImportReport, cause: BaseException) -> None:
+        if report.committed and report.stored:
+            done = f"{report.stored} designs stored and committed"
+        else:
+            done = "nothing committed"
+        if isinstance(cause, ManipcatError):
+            reason, problems = str(cause), list(cause.problems)
+        else:
+            reason, problems = f"{type(cause).__name__}: {cause}", []
+        super().__init__(
+            f"the import stopped after reading {report.total} items ({done}): {reason}", problems
+        )
+        self.report = report
+        self.cause = cause
+        if isinstance(cause, ManipcatError):
+            self.kind = cause.kind
+        retry_after = getattr(cause, "retry_after", None)
+        self.retry_after: float | None = (
+            float(retry_after) if isinstance(retry_after, int | float) else None
+        )
+
+    def as_dict(self) -> dict[str, object]:
+        return {**super().as_dict(), "report": self.report.as_dict()}
 
 
 # --- preparing a row ---------------------------------------------------------------
@@ -478,6 +562,7 @@ class DesignFilters(TypedDict, total=False):
 
 
 _PreparedItems = list[tuple[Position, _Prepared]]
+JobIds = list[str]
 _Pairs = list[tuple[Position, str]]
 _Updates = list[tuple[str, dict[str, Any]]]
 ImportProgress = Callable[[ImportReport], None]
@@ -507,6 +592,8 @@ class Repository:
             raise ValueError("batch_size must be at least 1")
         self.engine = engine
         self._write_engine = engine.execution_options(**{WRITE: True})
+        #: whether the engine was opened read-only (every write raises ReadOnlyError)
+        self.read_only = is_read_only(engine)
         self.options = options if options is not None else MobilityOptions()
         self.limits = limits
         self.time_budget = time_budget
@@ -517,13 +604,33 @@ class Repository:
     def _read(self) -> Session:
         return Session(self.engine, expire_on_commit=False)
 
+    def _writable(self) -> None:
+        """Refuse a write on a read-only engine before any work (``ReadOnlyError``)."""
+        if self.read_only:
+            raise read_only_error(self.engine)
+
     @contextmanager
     def _writing(self, *, lock: bool = False) -> Iterator[Session]:
-        """One write transaction (committed on leaving, rolled back on an exception)."""
-        with Session(self._write_engine, expire_on_commit=False) as session, session.begin():
-            if lock:
-                lock_for_writing(session.connection())
-            yield session
+        """One write transaction (committed on leaving, rolled back on an exception).
+
+        It waits for this process's write turn and the database's write lock, each
+        at most the busy timeout: then ``BusyError``, nothing written. A read-only
+        engine raises ``ReadOnlyError``.
+        """
+        self._writable()
+        with serialised_writes(self.engine):
+            try:
+                with (
+                    Session(self._write_engine, expire_on_commit=False) as session,
+                    session.begin(),
+                ):
+                    if lock:
+                        lock_for_writing(session.connection())
+                    yield session
+            except DBAPIError as exc:
+                if is_busy(exc):
+                    raise busy_error(self.engine, exc.orig) from exc
+                raise
 
     # deduplication
 
@@ -569,6 +676,78 @@ class Repository:
         session.add(row)
         return row.id
 
+    def _store_batch(
+        self, session: Session, prepared: _PreparedItems, dedup: Dedup
+    ) -> tuple[_Pairs, _Pairs, list[tuple[Position, ManipcatError]]]:
+        """Store a batch of prepared items in ``session``'s transaction: returns the
+        (position, id) of each stored item, the (position, id matched) of each
+        duplicate and the (position, error) of each failure.
+
+        With ``none`` or ``exact`` the batch costs a few statements whatever its
+        size (one duplicate lookup, one id check, one multi-row insert), so the
+        write lock is held briefly; a duplicate of an item earlier in the batch
+        matches that item. ``topology`` confirms each item with VF2 against the
+        stored candidates, item by item.
+        """
+        stored: _Pairs = []
+        duplicates: _Pairs = []
+        failures: list[tuple[Position, ManipcatError]] = []
+        if dedup == "topology":
+            for position, item in prepared:
+                try:
+                    existing = self._duplicate_of(session, item, dedup)
+                except ManipcatError as exc:  # a confirmation past its time budget
+                    failures.append((position, exc))
+                    continue
+                if existing is not None:
+                    duplicates.append((position, existing))
+                else:
+                    stored.append((position, self._insert(session, item)))
+            session.flush()
+            return stored, duplicates, failures
+        known: dict[str, str] = {}
+        if dedup == "exact":
+            hashes = {item.values["content_hash"] for _, item in prepared}
+            for digest, ident in session.execute(
+                select(DesignRow.content_hash, DesignRow.id)
+                .where(DesignRow.content_hash.in_(hashes))
+                .order_by(DesignRow.created_at, DesignRow.id)
+            ):
+                known.setdefault(digest, ident)
+        rows: list[dict[str, Any]] = []
+        for position, item in prepared:
+            digest = item.values["content_hash"]
+            if digest in known:
+                duplicates.append((position, known[digest]))
+                continue
+            row = {"id": new_id(), "created_at": utcnow(), **item.values}
+            rows.append(row)
+            stored.append((position, row["id"]))
+            if dedup == "exact":
+                known[digest] = row["id"]
+        if not rows:
+            return stored, duplicates, failures
+        fresh = self._fresh_ids(session, [row["id"] for row in rows])
+        for row, ident in zip(rows, fresh, strict=True):
+            row["id"] = ident
+        stored = [(position, row["id"]) for (position, _), row in zip(stored, rows, strict=True)]
+        session.execute(insert(DesignRow), rows)
+        return stored, duplicates, failures
+
+    @staticmethod
+    def _fresh_ids(session: Session, ids: list[str]) -> list[str]:
+        """``ids`` with each one already stored (or repeated) drawn again."""
+        taken = set(session.scalars(select(DesignRow.id).where(DesignRow.id.in_(ids))))
+        out: list[str] = []
+        for ident in ids:
+            while ident in taken:
+                ident = new_id()
+                if session.get(DesignRow, ident) is not None:
+                    taken.add(ident)
+            taken.add(ident)
+            out.append(ident)
+        return out
+
     @staticmethod
     def _check_dedup(dedup: str) -> None:
         if dedup not in DEDUP_MODES:
@@ -594,6 +773,7 @@ class Repository:
         design already stored (nothing is written then). Raises ``DesignError`` or
         ``LimitExceededError`` for an invalid document, writing nothing.
         """
+        self._writable()
         self._check_dedup(dedup)
         prepared = validate(document, source=source, limits=limits or self.limits)
         if dedup != "none":
@@ -752,33 +932,52 @@ class Repository:
         Each stored row's ``source`` is ``source#position`` (or the position alone).
         With ``dedup`` ``exact`` or ``topology``, importing the same items again
         stores nothing. ``job_id`` (from :meth:`create_job`) gets the counts after
-        each batch and the report at the end; ``progress`` is called with the
-        report after each batch (it must not write to the database: an
-        all-or-nothing import holds the write lock while it inserts).
+        each batch, in the transaction that stores the batch, and the report at
+        the end; ``progress`` is called with the report after each batch (it must
+        not write to the database: an all-or-nothing import holds the write lock
+        while it inserts).
+
+        An error after the import started (an unreadable item, a busy database, a
+        job marked failed meanwhile) raises :class:`ImportInterruptedError` with
+        the report up to then, saying what was committed; the job is marked
+        failed with that report.
         """
         if mode not in IMPORT_MODES:
             raise InvalidQueryError(
                 f"unknown import mode {mode!r}",
                 [Problem("mode", f"expected one of {', '.join(IMPORT_MODES)}")],
             )
+        self._writable()
         self._check_dedup(dedup)
         report = ImportReport(mode=mode, dedup=dedup)
         opts = options or self.options
         lim = limits or self.limits
         if job_id is not None:
-            self._start_job(job_id)
+            self._start_job(job_id, report)
         try:
             if mode == "per-item":
                 self._import_per_item(items, report, source, opts, lim, job_id, progress)
+                finished = False
             else:
-                self._import_all(items, report, source, opts, lim, job_id, progress)
+                finished = self._import_all(items, report, source, opts, lim, job_id, progress)
+        except Exception as exc:
+            cause: BaseException = exc
+            if isinstance(exc, DBAPIError) and is_busy(exc):
+                cause = busy_error(self.engine, exc.orig)
+            interrupted = ImportInterruptedError(report, cause)
+            if job_id is not None:
+                failure = report.job_report() | {"error": str(interrupted)}
+                try:
+                    self._finish_job(job_id, report, "failed", failure)
+                except Exception as finishing:  # the job is then left to the orphan sweep
+                    interrupted.add_note(f"job {job_id} could not be marked failed: {finishing}")
+            raise interrupted from exc
         except BaseException as exc:
             if job_id is not None:
-                report.committed = report.committed and mode == "per-item"
                 failure = report.job_report() | {"error": f"{type(exc).__name__}: {exc}"}
                 self._finish_job(job_id, report, "failed", failure)
             raise
-        if job_id is not None:
+        if job_id is not None and not finished:
             status: JobStatus = "failed" if mode == "all-or-nothing" and report.failed else "done"
             self._finish_job(job_id, report, status, report.job_report())
         return report
@@ -831,20 +1030,19 @@ class Repository:
         for batch in _chunks(items, self.batch_size):
             prepared = self._prepare_batch(batch, report, source, options, limits)
             if prepared:
-                stored: _Pairs = []
-                duplicates: _Pairs = []
-                failures: list[tuple[Position, ManipcatError]] = []
                 with self._writing(lock=report.dedup != "none") as session:
-                    for position, item in prepared:
-                        try:
-                            existing = self._duplicate_of(session, item, report.dedup)
-                        except ManipcatError as exc:  # a confirmation past its time budget
-                            failures.append((position, exc))
-                            continue
-                        if existing is not None:
-                            duplicates.append((position, existing))
-                        else:
-                            stored.append((position, self._insert(session, item)))
+                    stored, duplicates, failures = self._store_batch(
+                        session, prepared, report.dedup
+                    )
+                    if job_id is not None:
+                        self._count_job(
+                            session,
+                            job_id,
+                            done=report.total,
+                            stored=report.stored + len(stored),
+                            duplicates=report.duplicates + len(duplicates),
+                            failed=report.failed + len(failures),
+                        )
                 for position, ident in stored:
                     report._stored(position, ident)
                 for position, ident in duplicates:
@@ -852,7 +1050,10 @@ class Repository:
                 for position, error in failures:
                     report._fail(position, error)
                 report.committed = True
-            self._progress(report, job_id, progress)
+            else:
+                self._count_progress(report, job_id)
+            if progress is not None:
+                progress(report)
 
     def _import_all(
         self,
@@ -863,7 +1064,9 @@ class Repository:
         limits: Limits,
         job_id: str | None,
         progress: ImportProgress | None,
-    ) -> None:
+    ) -> bool:
+        """The all-or-nothing import; True when it finished the job (in the
+        transaction that stored the rows)."""
         with tempfile.TemporaryFile("w+", encoding="utf-8") as spool:
             for batch in _chunks(items, self.batch_size):
                 prepared = self._prepare_batch(
@@ -872,68 +1075,100 @@ class Repository:
                 if not report.failed:
                     for position, item in prepared:
                         spool.write(json.dumps([position, item.values]) + "\n")
-                self._progress(report, job_id, progress)
+                self._count_progress(report, job_id)
+                if progress is not None:
+                    progress(report)
             if report.failed:
-                return
+                return False
             spool.seek(0)
-            self._insert_spooled(spool, report, progress)
+            return self._insert_spooled(spool, report, progress, job_id)
 
     def _insert_spooled(
-        self, spool: IO[str], report: ImportReport, progress: ImportProgress | None
-    ) -> None:
-        """Insert the spooled rows in one transaction; roll back on a failing item."""
+        self,
+        spool: IO[str],
+        report: ImportReport,
+        progress: ImportProgress | None,
+        job_id: str | None,
+    ) -> bool:
+        """Insert the spooled rows in one transaction, which also finishes the job;
+        roll back on a failing item (then False) or an error (raised)."""
         try:
             with self._writing(lock=report.dedup != "none") as session:
                 for lines in _chunks(spool, self.batch_size):
+                    batch: _PreparedItems = []
                     for line in lines:
                         position, values = json.loads(line)
-                        item = _Prepared(values)
-                        try:
-                            existing = self._duplicate_of(session, item, report.dedup)
-                        except ManipcatError as exc:
-                            report._fail(position, exc)
-                            raise _AbortError from None
-                        if existing is not None:
-                            report._duplicate(position, existing)
-                        else:
-                            report._stored(position, self._insert(session, item))
-                    session.flush()
+                        batch.append((position, _Prepared(values)))
+                    stored, duplicates, failures = self._store_batch(session, batch, report.dedup)
+                    for position, ident in stored:
+                        report._stored(position, ident)
+                    for position, ident in duplicates:
+                        report._duplicate(position, ident)
+                    if failures:
+                        for position, error in failures:
+                            report._fail(position, error)
+                        raise _AbortError
                     session.expunge_all()
                     if progress is not None:
                         progress(report)
+                report.committed = True
+                if job_id is not None:
+                    self._finish_job_in(session, job_id, report, "done", report.job_report())
         except _AbortError:
-            rolled_back = {item["id"] for item in report.stored_items}
-            report.duplicate_items[:] = [
-                d for d in report.duplicate_items if d["duplicate_of"] not in rolled_back
-            ]
-            report.duplicates = len(report.duplicate_items)
-            report.stored = 0
-            report.stored_items.clear()
-            return
-        report.committed = True
+            report._roll_back()
+            return False
+        except BaseException:
+            report._roll_back()
+            raise
+        return job_id is not None
 
-    def _progress(
-        self, report: ImportReport, job_id: str | None, progress: ImportProgress | None
+    def _count_progress(self, report: ImportReport, job_id: str | None) -> None:
+        """The report's counts to the job, in a transaction of their own."""
+        if job_id is None:
+            return
+        with self._writing() as session:
+            self._count_job(
+                session,
+                job_id,
+                done=report.total,
+                stored=report.stored,
+                duplicates=report.duplicates,
+                failed=report.failed,
+            )
+
+    @staticmethod
+    def _count_job(
+        session: Session, job_id: str, *, done: int, stored: int, duplicates: int, failed: int
     ) -> None:
-        if job_id is not None:
-            with self._writing() as session:
-                session.execute(
-                    update(JobRow)
-                    .where(JobRow.id == job_id)
-                    .values(
-                        done=report.total,
-                        stored=report.stored,
-                        duplicates=report.duplicates,
-                        failed=report.failed,
-                    )
-                )
-        if progress is not None:
-            progress(report)
+        """Write a running job's counts (and heartbeat) in ``session``'s transaction;
+        raises ``ConflictError`` when the job is no longer running (marked failed
+        meanwhile), which rolls that transaction back."""
+        result = session.execute(
+            update(JobRow)
+            .where(JobRow.id == job_id, JobRow.status == "running")
+            .values(
+                done=done,
+                stored=stored,
+                duplicates=duplicates,
+                failed=failed,
+                heartbeat_at=utcnow(),
+            )
+        )
+        if not getattr(result, "rowcount", 0):
+            status = session.scalar(select(JobRow.status).where(JobRow.id == job_id))
+            raise ConflictError(
+                f"job {job_id} is {status or 'gone'}, no longer running: the import stops",
+                [Problem("status", f"the job is {status or 'gone'}")],
+            )
 
     # jobs
 
-    def create_job(self, kind: str = "import", *, total: int | None = None) -> str:
-        """A new queued job; returns its id."""
+    def create_job(
+        self, kind: str = "import", *, total: int | None = None, owner: str | None = None
+    ) -> str:
+        """A new queued job; returns its id. Its heartbeat starts now; ``owner`` is
+        the runner that holds it (:meth:`claim_job` sets it later)."""
+        now = utcnow()
         row = JobRow(
             id=new_id(),
             kind=kind,
@@ -944,8 +1179,10 @@ class Repository:
             duplicates=0,
             failed=0,
             report=None,
-            created_at=utcnow(),
+            created_at=now,
             finished_at=None,
+            owner=owner,
+            heartbeat_at=now,
         )
         with self._writing() as session:
             while session.get(JobRow, row.id) is not None:
@@ -978,52 +1215,172 @@ class Repository:
         finished job."""
         if status is not None and status not in JOB_STATUSES:
             raise ValueError(f"unknown job status {status!r}")
+        changes: dict[str, Any] = {
+            "status": status,
+            "total": total,
+            "done": done,
+            "stored": stored,
+            "duplicates": duplicates,
+            "failed": failed,
+            "report": report,
+        }
+        with self._writing() as session:
+            return self._update_job_in(session, job_id, changes)
+
+    def _update_job_in(
+        self, session: Session, job_id: str, changes: Mapping[str, Any]
+    ) -> JobRecord:
+        row = session.get(JobRow, job_id, with_for_update=True)
+        if row is None:
+            raise _not_found("job", job_id)
+        if row.status in FINISHED:
+            raise ConflictError(
+                f"job {job_id} is {row.status} and can no longer change",
+                [Problem("status", f"the job is already {row.status}")],
+            )
+        for name, value in changes.items():
+            if value is not None:
+                setattr(row, name, value)
+        now = utcnow()
+        row.heartbeat_at = now
+        if changes.get("status") in FINISHED:
+            row.finished_at = now
+        session.flush()
+        return _job_record(row)
+
+    def claim_job(self, job_id: str, owner: str) -> None:
+        """Give the queued job ``job_id`` to the runner ``owner`` (its heartbeat
+        starts now). Raises ``NotFoundError``, or ``ConflictError`` when the job is
+        not queued."""
         with self._writing() as session:
             row = session.get(JobRow, job_id, with_for_update=True)
             if row is None:
                 raise _not_found("job", job_id)
-            if row.status in FINISHED:
+            if row.status != "queued":
                 raise ConflictError(
-                    f"job {job_id} is {row.status} and can no longer change",
-                    [Problem("status", f"the job is already {row.status}")],
+                    f"job {job_id} is {row.status}, not queued",
+                    [Problem("status", f"the job is {row.status}, not queued")],
                 )
-            changes: dict[str, Any] = {
-                "status": status,
-                "total": total,
-                "done": done,
-                "stored": stored,
-                "duplicates": duplicates,
-                "failed": failed,
-                "report": report,
-            }
-            for name, value in changes.items():
-                if value is not None:
-                    setattr(row, name, value)
-            if status in FINISHED:
-                row.finished_at = utcnow()
-            session.flush()
-            return _job_record(row)
+            row.owner = owner
+            row.heartbeat_at = utcnow()
 
-    def _start_job(self, job_id: str) -> None:
-        job = self.get_job(job_id)
-        if job.status != "queued":
-            raise ConflictError(
-                f"job {job_id} is {job.status}, not queued",
-                [Problem("status", f"the job is {job.status}, not queued")],
+    def touch_jobs(self, owner: str, job_ids: Iterable[str]) -> int:
+        """The heartbeat of the unfinished jobs ``job_ids`` held by ``owner``: now.
+        Returns the number of jobs touched."""
+        ids = list(job_ids)
+        if not ids:
+            return 0
+        with self._writing() as session:
+            result = session.execute(
+                update(JobRow)
+                .where(JobRow.id.in_(ids), JobRow.owner == owner, JobRow.status.in_(UNFINISHED))
+                .values(heartbeat_at=utcnow())
             )
-        self.update_job(job_id, status="running")
+            return int(getattr(result, "rowcount", 0) or 0)
+
+    def fail_job(self, job_id: str, reason: str) -> bool:
+        """Mark the job failed with ``reason`` unless it is finished; returns whether
+        it changed. Its ``total`` becomes the items counted when it was unknown, and
+        its report keeps what it had, with ``error`` and ``committed``."""
+        self._writable()
+        if self.get_job(job_id).status in FINISHED:
+            return False
+        with self._writing() as session:
+            row = session.get(JobRow, job_id, with_for_update=True)
+            if row is None or row.status in FINISHED:
+                return False
+            _fail_row(row, reason, utcnow())
+            return True
+
+    def fail_orphaned_jobs(
+        self,
+        *,
+        stale_after: float = JOB_STALE_AFTER,
+        is_gone: Callable[[str | None], bool] = owner_is_gone,
+    ) -> JobIds:
+        """Mark failed the jobs left queued or running by a runner that is gone;
+        returns their ids.
+
+        A job is orphaned when its heartbeat is older than ``stale_after`` seconds
+        (a live runner renews it every few seconds, and each batch of an import
+        does), or when ``is_gone(owner)`` says its runner stopped: by default, a
+        runner of this host and pid namespace whose process is not running, or
+        one of this process that is not running any more. The safe rule for
+        several servers on one database is the heartbeat; the owner rule makes a
+        restarted server fail its own dead jobs at once. Each orphan gets the
+        reason ``interrupted: the server stopped before the job finished`` (or
+        ``started``, for a queued one), ``total`` the items counted, and its
+        counts as they were committed. Safe to call from several processes.
+        """
+        self._writable()
+        now = utcnow()
+        limit = now - timedelta(seconds=stale_after)
+
+        def orphans(session: Session, lock: bool) -> list[JobRow]:
+            stmt = (
+                select(JobRow)
+                .where(JobRow.status.in_(UNFINISHED))
+                .order_by(JobRow.created_at, JobRow.id)
+            )
+            if lock:  # another sweeper's rows are its own
+                stmt = stmt.with_for_update(skip_locked=True)
+            rows = session.scalars(stmt)
+            return [
+                row
+                for row in rows
+                if row.heartbeat_at is None or row.heartbeat_at < limit or is_gone(row.owner)
+            ]
+
+        with self._read() as session:
+            if not orphans(session, lock=False):
+                return []
+        with self._writing() as session:
+            failed = orphans(session, lock=True)
+            for row in failed:
+                when = "started" if row.status == "queued" else "finished"
+                _fail_row(row, f"interrupted: the server stopped before the job {when}", now)
+            return [row.id for row in failed]
+
+    def _start_job(self, job_id: str, report: ImportReport) -> None:
+        """Move the queued job to running, with the start of its report."""
+        with self._writing() as session:
+            row = session.get(JobRow, job_id, with_for_update=True)
+            if row is None:
+                raise _not_found("job", job_id)
+            if row.status != "queued":
+                raise ConflictError(
+                    f"job {job_id} is {row.status}, not queued",
+                    [Problem("status", f"the job is {row.status}, not queued")],
+                )
+            row.status = "running"
+            row.report = report.job_report()
+            row.heartbeat_at = utcnow()
 
     def _finish_job(
         self, job_id: str, report: ImportReport, status: JobStatus, data: dict[str, Any]
     ) -> None:
-        self.update_job(
+        with self._writing() as session:
+            self._finish_job_in(session, job_id, report, status, data)
+
+    def _finish_job_in(
+        self,
+        session: Session,
+        job_id: str,
+        report: ImportReport,
+        status: JobStatus,
+        data: dict[str, Any],
+    ) -> None:
+        self._update_job_in(
+            session,
             job_id,
-            status=status,
-            done=report.total,
-            stored=report.stored,
-            duplicates=report.duplicates,
-            failed=report.failed,
-            report=data,
+            {
+                "status": status,
+                "done": report.total,
+                "stored": report.stored,
+                "duplicates": report.duplicates,
+                "failed": report.failed,
+                "report": data,
+            },
         )
 
     # derived data
@@ -1045,6 +1402,7 @@ class Repository:
         without ``on_error`` the error is raised. ``progress(done, total)`` is
         called after each batch.
         """
+        self._writable()
         opts = options or self.options
         lim = limits or self.limits
         with self._read() as session:
@@ -1092,6 +1450,7 @@ class Repository:
         number of designs stored. Seeding again stores nothing; with
         ``only_if_empty`` a catalogue that holds any design is left alone.
         Raises ``DesignError`` naming every invalid seed."""
+        self._writable()
         if only_if_empty and self.count() > 0:
             return 0
         paths = sorted(Path(folder).glob("*.yaml"))
@@ -1111,6 +1470,15 @@ class Repository:
                     problems.append(Problem(name, p["message"]))
             raise DesignError(problems, str(folder))
         return report.stored
+
+
+def _fail_row(row: JobRow, reason: str, now: datetime) -> None:
+    """Mark a job row failed with ``reason`` (its counts kept as committed)."""
+    row.status = "failed"
+    row.finished_at = now
+    if row.total is None:
+        row.total = row.done
+    row.report = {**(row.report or {}), "committed": row.stored > 0, "error": reason}
 
 
 def _not_found(what: str, ident: str) -> NotFoundError:
