@@ -9,27 +9,36 @@ The collections are the designs decoded from serial topology codes (all 5 958
 five-joint and 44 064 six-joint codes, then seven-joint codes in enumeration
 order), each a distinct topology with a generic geometry; the queries are
 members of the collection with new ids and their joints in another order.
+
+``--compare BUDGET`` prints instead the time of ``compare`` on 200-joint chains and
+on symmetric parallel designs renamed or moved.
 """
 
 from __future__ import annotations
 
 import argparse
 import itertools
+import json
 import multiprocessing
 import platform
 import random
 import statistics
 import time
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 import networkx as nx
 import numpy as np
 
 from catalog.enumerate import enumerate_chains
-from catalog.isomorphism import graph_key, level_graph, match
+from catalog.errors import TimeBudgetExceededError
+from catalog.io.documents import read_designs
+from catalog.isomorphism import compare, graph_key, level_graph, match
 from catalog.model import Design, design_dict, parse_design
 from catalog.topology.constraints import annotate
 from catalog.topology.serial_code import SerialCode, decode, enumerate_codes
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def stats(samples: list[float]) -> str:
@@ -59,15 +68,85 @@ def relabelled(data: dict, rng: random.Random) -> Design:
     return parse_design(doc)
 
 
+def moved(data: dict, salt: int) -> dict:
+    """A design document under a rigid motion of its axes and centres."""
+    rng = np.random.default_rng(salt)
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    q *= np.sign(np.linalg.det(q))
+    t = rng.normal(size=3)
+    doc = json.loads(json.dumps(data))
+    for j in doc["joints"]:
+        for axis in ([j["axis"]] if "axis" in j else []) + list(j.get("axes") or []):
+            axis["direction"] = (q @ np.array(axis["direction"])).tolist()
+            if "point" in axis:
+                axis["point"] = (q @ np.array(axis["point"]) + t).tolist()
+        if "centre" in j:
+            j["centre"] = (q @ np.array(j["centre"]) + t).tolist()
+    doc["constraints"] = [c for c in doc.get("constraints", []) if c["relation"] != "metric"]
+    doc.pop("end_effector_point", None)
+    return doc
+
+
+def serial_chain(rng: np.random.Generator, n: int) -> dict:
+    joints = [
+        {
+            "id": f"J{i}",
+            "type": "R",
+            "links": ["base" if i == 1 else f"L{i - 1}", "ee" if i == n else f"L{i}"],
+            "axis": {
+                "direction": rng.normal(size=3).tolist(),
+                "point": rng.normal(size=3).tolist(),
+            },
+        }
+        for i in range(1, n + 1)
+    ]
+    doc = {"name": f"chain {n}", "base": "base", "end_effector": "ee", "joints": joints}
+    return design_dict(parse_design(doc))
+
+
+def compare_figures(budget: float) -> None:
+    """Time of ``compare`` on large chains and on symmetric designs renamed."""
+    rng = random.Random(1)
+    chains = np.random.default_rng(1)
+    a = serial_chain(chains, 200)
+    cases = {
+        "200-joint chain, moved": (a, moved(a, 3)),
+        "200-joint chain, moved and renamed": (a, design_dict(relabelled(moved(a, 3), rng))),
+        "200-joint chains, two at random": (a, serial_chain(chains, 200)),
+    }
+    for stem in ("gough_stewart_6ups", "hexa_6rus", "delta_clavel", "tsai_3upu"):
+        data = design_dict(next(read_designs(ROOT / "seeds" / f"{stem}.yaml")))
+        data["constraints"] = []  # declared relations name the joints: dropped
+        cases[f"{stem}, renamed"] = (data, design_dict(relabelled(data, random.Random(1))))
+        cases[f"{stem}, moved"] = (data, moved(data, 3))
+    print(f"\ncompare (time budget {budget:g} s)")
+    for name, (x, y) in cases.items():
+        start = time.perf_counter()
+        try:
+            result = compare(parse_design(x), parse_design(y), time_budget=budget)
+            outcome = "geometry equal" if result["geometry"] else "geometry differs"
+            if not result["topology"]:
+                outcome = "topology differs"
+        except TimeBudgetExceededError:
+            outcome = "time budget exceeded"
+        print(f"  {name:40s} {time.perf_counter() - start:7.2f} s  {outcome}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--sizes", type=int, nargs="+", default=[1_000, 10_000, 100_000])
     parser.add_argument("--queries", type=int, default=50)
     parser.add_argument("--scan-queries", type=int, default=3)
     parser.add_argument("--links", type=int, nargs="+", default=[8, 10, 12])
+    parser.add_argument(
+        "--compare", type=float, metavar="BUDGET", help="only the comparisons, with this budget"
+    )
     args = parser.parse_args()
     print(f"machine: {platform.processor() or platform.machine()}, {platform.python_version()}, "
           f"networkx {nx.__version__}, numpy {np.__version__}")  # fmt: skip
+    if args.compare is not None:
+        compare_figures(args.compare)
+        return
 
     total = max(args.sizes)
     t = time.perf_counter()

@@ -3,7 +3,9 @@
 Prints, for the seed catalogue and the SerRobLib rows, the analysis time per design
 (median and 95th percentile) with and without the finite-mobility check, the time of
 the whole SerRobLib agreement check, random serial chains of 6, 12 and 30 joints,
-and the batch path (designs of one shape as stacked arrays).
+and the batch path (designs of one shape as stacked arrays). ``--annotations``
+prints instead the time of the constraint annotations of chains of 20 to 160 joints
+(planar, coplanar with every pair of axes meeting, spatial).
 """
 
 from __future__ import annotations
@@ -21,10 +23,12 @@ from catalog.io.serroblib import read_tables, row_to_design
 from catalog.kinematics.batch import instantaneous_batch, stack
 from catalog.kinematics.mechanism import build_mechanism
 from catalog.kinematics.motion import MobilityOptions, analyze_mobility
-from catalog.model import Design, parse_design
+from catalog.model import Design, design_dict, parse_design
+from catalog.resources import serroblib_dir
+from catalog.topology.constraints import annotate
 
 ROOT = Path(__file__).resolve().parents[1]
-SERROBLIB = ROOT.parent / "shared" / "data" / "serroblib"
+SERROBLIB = serroblib_dir()
 
 
 def percentiles(samples: list[float]) -> str:
@@ -65,12 +69,68 @@ def random_chain(rng: np.random.Generator, n: int) -> Design:
                          "joints": joints})  # fmt: skip
 
 
+def axis_chain(directions: np.ndarray, points: np.ndarray, name: str) -> Design:
+    """A serial chain of R joints along the given axes."""
+    n = len(directions)
+    joints = [
+        {
+            "id": f"J{i}",
+            "type": "R",
+            "links": ["base" if i == 1 else f"L{i - 1}", "ee" if i == n else f"L{i}"],
+            "axis": {"direction": d.tolist(), "point": p.tolist()},
+        }
+        for i, (d, p) in enumerate(zip(directions, points, strict=True), start=1)
+    ]
+    return parse_design({"name": name, "base": "base", "end_effector": "ee", "joints": joints})
+
+
+def annotation_chains(rng: np.random.Generator, n: int) -> dict[str, Design]:
+    """Chains of n R joints: axes parallel in one plane (a planar chain), axes in one
+    plane in every direction (each pair meets: n(n-1)/2 crossings), spatial at random."""
+    rows = np.arange(n, dtype=float)
+    angles = rng.uniform(0.0, np.pi, n)
+    in_plane = np.c_[np.cos(angles), np.sin(angles), np.zeros(n)]
+    return {
+        "planar, parallel axes": axis_chain(
+            np.tile([0.0, 0.0, 1.0], (n, 1)), np.c_[rows, np.zeros(n), np.zeros(n)], "planar"
+        ),
+        "coplanar axes, all meeting": axis_chain(
+            in_plane, np.c_[rng.normal(size=(n, 2)), np.zeros(n)], "coplanar"
+        ),
+        "spatial at random": axis_chain(
+            rng.normal(size=(n, 3)), rng.normal(size=(n, 3)), "spatial"
+        ),
+    }
+
+
+def annotation_figures(repeat: int) -> None:
+    """Time of the constraint annotations (relations, parallel and concurrent sets)."""
+    rng = np.random.default_rng(0)
+    print("\nannotations (relations and sets) of serial chains, best of", repeat)
+    for n in (20, 40, 80, 160):
+        for kind, design in annotation_chains(rng, n).items():
+            data = design_dict(design)
+            best = float("inf")
+            for _ in range(repeat):
+                fresh = parse_design(data)  # annotations are kept with a design
+                t = time.perf_counter()
+                sets = len(annotate(fresh).sets)
+                best = min(best, time.perf_counter() - t)
+            print(f"  {n:3d} joints, {kind:27s} {best * 1e3:9.1f} ms   {sets:6d} sets")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--repeat", type=int, default=3, help="best of N per design")
+    parser.add_argument(
+        "--annotations", action="store_true", help="only the annotation times of large chains"
+    )
     args = parser.parse_args()
     print(f"machine: {platform.processor() or platform.machine()}, {platform.python_version()}, "
           f"numpy {np.__version__}")  # fmt: skip
+    if args.annotations:
+        annotation_figures(args.repeat)
+        return
 
     seeds = list(read_designs(ROOT / "seeds"))
     with_geometry = [d for d in seeds if d.has_geometry]

@@ -5,9 +5,11 @@ a catalogue can classify stored analyses without recomputing them:
 
 - :func:`classes_of` gives the classes of one design;
 - :func:`class_tree` counts the designs of each class over a collection;
-- :func:`report` writes a classification report as JSON, CSV, Markdown or HTML
-  (the HTML page carries each design's composition diagram,
-  :func:`catalog.diagram.composition_svg`).
+- :func:`iter_report` writes a classification report as JSON, CSV, Markdown or
+  HTML, in pieces of text (the HTML page carries each design's composition
+  diagram, :func:`catalog.diagram.composition_svg`); :func:`report` joins them.
+  The designs may be stored records: their analyses are read, and a design is
+  built only for its diagram.
 
 The class families, in report order: ``architecture`` (serial, parallel, hybrid,
 closed, open), ``legs`` (their number), ``notation``, ``symmetry``
@@ -28,15 +30,30 @@ from __future__ import annotations
 import csv
 import html
 import io
+import itertools
 import json
 import re
-from collections.abc import Iterable, Mapping
-from typing import Any, Literal
+import sys
+import zlib
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from dataclasses import dataclass
+from typing import Any, Literal, Protocol
 
 from catalog.diagram import composition_svg
+from catalog.errors import LimitExceededError, Problem
 from catalog.model import Design
 
-__all__ = ["FAMILIES", "class_label", "class_tree", "classes_of", "figures_of", "report"]
+__all__ = [
+    "FAMILIES",
+    "ReportItem",
+    "ReportRecord",
+    "class_label",
+    "class_tree",
+    "classes_of",
+    "figures_of",
+    "iter_report",
+    "report",
+]
 
 #: the class families, in the order reports list them, with their headings
 FAMILIES: dict[str, str] = {
@@ -118,12 +135,22 @@ def class_tree(items: Iterable[tuple[str, Mapping[str, Any]]]) -> dict[str, Any]
     families in :data:`FAMILIES` order, classes sorted (numbers by value,
     ``unknown`` last), ids sorted.
     """
+    return _tree((design_id, _labels(classes_of(analysis))) for design_id, analysis in items)
+
+
+def _labels(classes: Mapping[str, Any]) -> tuple[str, ...]:
+    """The class labels of one design, in :data:`FAMILIES` order (shared strings)."""
+    return tuple(sys.intern(class_label(classes[family])) for family in FAMILIES)
+
+
+def _tree(items: Iterable[tuple[str, tuple[str, ...]]]) -> dict[str, Any]:
+    """:func:`class_tree` of ``(design id, class labels)`` pairs."""
     found: dict[str, dict[str, list[str]]] = {family: {} for family in FAMILIES}
     ids: set[str] = set()
-    for design_id, analysis in items:
+    for design_id, labels in items:
         ids.add(design_id)
-        for family, value in classes_of(analysis).items():
-            found[family].setdefault(class_label(value), []).append(design_id)
+        for family, label in zip(FAMILIES, labels, strict=True):
+            found[family].setdefault(label, []).append(design_id)
     classes: dict[str, Any] = {}
     for family, members in found.items():
         classes[family] = {
@@ -173,6 +200,24 @@ CSV_HEADER = (
 )
 
 
+class ReportRecord(Protocol):
+    """A stored design as a report reads it (``catalog.store.DesignRecord`` is one):
+    its id, its stored analysis, and its design, built only for the HTML diagrams."""
+
+    @property
+    def id(self) -> str: ...
+
+    @property
+    def analysis(self) -> Mapping[str, Any]: ...
+
+    def design(self) -> Design: ...
+
+
+#: what a report is made of: ``(design id, design, analysis)``, the design possibly as
+#: a function that builds it (called for the HTML diagram only), or a stored record
+ReportItem = tuple[str, Design | Callable[[], Design], Mapping[str, Any]] | ReportRecord
+
+
 def _cell(value: Any) -> str:
     """A value for a table cell or CSV field (empty for null)."""
     if value is None:
@@ -190,78 +235,190 @@ def _motion_text(figures: Mapping[str, Any]) -> str:
     return motion
 
 
-def _entries(
-    items: Iterable[tuple[str, Design, Mapping[str, Any]]],
-) -> list[tuple[str, Design, Mapping[str, Any], dict[str, Any], dict[str, Any]]]:
-    """(id, design, analysis, figures, classes), sorted by id."""
-    out = [
-        (design_id, design, analysis, figures_of(analysis), classes_of(analysis))
-        for design_id, design, analysis in items
-    ]
-    out.sort(key=lambda e: _natural_key(e[0]))
-    return out
+@dataclass(frozen=True, slots=True)
+class _Entry:
+    """What a report keeps of one design between reading it and writing the report.
+
+    ``piece`` is the design's own text in the format (its JSON object, CSV row,
+    Markdown table row, HTML figure cells), ``name`` its name as HTML and
+    ``diagram`` its composition diagram (HTML only) compressed: the design itself and
+    its analysis are not kept.
+    """
+
+    id: str
+    labels: tuple[str, ...]
+    piece: str
+    name: str = ""
+    diagram: bytes = b""
 
 
 def report(
-    items: Iterable[tuple[str, Design, Mapping[str, Any]]],
+    items: Iterable[ReportItem],
     fmt: ReportFormat,
     title: str = "Classification report",
     *,
     generated: str | None = None,
+    max_designs: int | None = None,
 ) -> str:
-    """A classification report of ``(design id, design, analysis)`` triples.
+    """A classification report of ``(design id, design, analysis)`` triples (or stored
+    records): the text of :func:`iter_report` in one string."""
+    return "".join(iter_report(items, fmt, title, generated=generated, max_designs=max_designs))
+
+
+def iter_report(
+    items: Iterable[ReportItem],
+    fmt: ReportFormat,
+    title: str = "Classification report",
+    *,
+    generated: str | None = None,
+    max_designs: int | None = None,
+) -> Iterator[str]:
+    """A classification report, as pieces of text of about 64 KB.
+
+    ``items`` are ``(design id, design, analysis)`` triples, where the design may
+    be a function that builds it, or stored records with ``id``, ``analysis`` and
+    ``design()`` (:class:`ReportRecord`); the analyses are the stored mappings of
+    :func:`catalog.analysis.analyze`, never recomputed, and a design is built only
+    for the HTML diagram.
 
     ``fmt``: ``json`` (the class tree and a ``designs`` list of each design's
     figures and classes), ``csv`` (a header row and one row per design),
     ``md`` (a section per class family, with tables) or ``html`` (a standalone
     page with a table of contents, a section per class and each design's
     composition diagram inline). ``generated`` (e.g. a date) is printed when
-    given; nothing else varies between two calls on the same input.
+    given; nothing else varies between two calls on the same input, whatever its
+    order (designs are listed by id).
+
+    The summary at the top needs every design, so ``items`` is read to its end
+    before the first piece is produced; what is kept of each design meanwhile is
+    its id, its class labels and its own text in the format (about 1 KB; in HTML
+    its diagram as well, compressed, about 3 KB), so the memory grows with the
+    number of designs by that much and no more. Errors (a design that cannot be
+    built, a format unknown, a limit) are raised before the first piece.
+
+    Raises ``ValueError`` for an unknown format or a negative ``max_designs``, and
+    :class:`~catalog.errors.LimitExceededError` naming ``limit`` as soon as
+    ``items`` holds more than ``max_designs`` designs.
     """
-    entries = _entries(items)
-    tree = class_tree((e[0], e[2]) for e in entries)
-    if fmt == "json":
-        return _json_report(entries, tree, title, generated)
-    if fmt == "csv":
-        return _csv_report(entries)
-    if fmt == "md":
-        return _markdown_report(entries, tree, title, generated)
-    if fmt == "html":
-        return _html_report(entries, tree, title, generated)
-    raise ValueError(f"unknown report format {fmt!r}: use json, csv, md or html")
+    if fmt not in _WRITERS:
+        raise ValueError(f"unknown report format {fmt!r}: use json, csv, md or html")
+    if max_designs is not None and max_designs < 0:
+        raise ValueError(f"max_designs must be 0 or more, got {max_designs}")
+    entries = _read(items, fmt, max_designs)
+    tree = _tree((e.id, e.labels) for e in entries)
+    return _WRITERS[fmt](entries, tree, title, generated)
 
 
-Entry = tuple[str, Design, Mapping[str, Any], dict[str, Any], dict[str, Any]]
+def _source(item: ReportItem) -> tuple[str, Design | Callable[[], Design], Mapping[str, Any]]:
+    if isinstance(item, tuple):
+        return item
+    return item.id, item.design, item.analysis
+
+
+def _read(items: Iterable[ReportItem], fmt: str, max_designs: int | None) -> list[_Entry]:
+    """One entry per design, sorted by id."""
+    rows = io.StringIO()
+    writer = csv.writer(rows, lineterminator="\r\n")
+    entries: list[_Entry] = []
+    for item in items:
+        if max_designs is not None and len(entries) >= max_designs:
+            raise LimitExceededError(
+                f"the report holds more than {max_designs} designs, its limit",
+                [Problem("limit", f"at most {max_designs} designs in one report")],
+            )
+        design_id, source, analysis = _source(item)
+        figures, classes = figures_of(analysis), classes_of(analysis)
+        labels = _labels(classes)
+        if fmt == "json":
+            obj = {"id": design_id, "figures": figures, "classes": classes}
+            entries.append(_Entry(design_id, labels, _json_at(obj, 2)))
+        elif fmt == "csv":
+            row = {
+                **{key: _cell(value) for key, value in classes.items()},
+                "id": design_id,
+                "name": _cell(figures["name"]),
+                "grubler": _cell(figures["grubler"]),
+                "overconstraint": _cell(figures["overconstraint"]),
+            }
+            rows.seek(0)
+            rows.truncate()
+            writer.writerow([row[key] for key in CSV_HEADER])
+            entries.append(_Entry(design_id, labels, rows.getvalue()))
+        elif fmt == "md":
+            entries.append(_Entry(design_id, labels, _md_design_row(design_id, figures)))
+        else:
+            design = source if isinstance(source, Design) else source()
+            svg = composition_svg(design).strip()
+            entries.append(
+                _Entry(
+                    design_id,
+                    labels,
+                    _html_figure_cells(figures),
+                    _h(figures["name"] or design_id),
+                    zlib.compress(svg.encode("utf-8"), 1),
+                )
+            )
+    entries.sort(key=lambda e: _natural_key(e.id))
+    return entries
+
+
+_CHUNK = 1 << 16
+"""Characters per piece of a report (about)."""
+
+
+def _chunked(lines: Iterable[str], end: str = "\n", sep: str = "\n") -> Iterator[str]:
+    """``sep.join(lines) + end`` in pieces of about :data:`_CHUNK` characters."""
+    pending: list[str] = []
+    size = 0
+    started = False
+    for line in lines:
+        pending.append(line)
+        size += len(line) + len(sep)
+        if size >= _CHUNK:
+            yield (sep if started else "") + sep.join(pending)
+            started, pending, size = True, [], 0
+    yield (sep if started and pending else "") + sep.join(pending) + end
+
+
+def _json_at(value: Any, depth: int) -> str:
+    """``value`` as the indented JSON of the report, for a place ``depth`` levels deep."""
+    text = json.dumps(value, indent=2, ensure_ascii=False)
+    return text.replace("\n", "\n" + "  " * depth)
 
 
 def _json_report(
-    entries: list[Entry], tree: dict[str, Any], title: str, generated: str | None
-) -> str:
-    out: dict[str, Any] = {"title": title}
-    if generated is not None:
-        out["generated"] = generated
-    out.update(tree)
-    out["designs"] = [
-        {"id": design_id, "figures": figures, "classes": classes}
-        for design_id, _, _, figures, classes in entries
-    ]
-    return json.dumps(out, indent=2, ensure_ascii=False) + "\n"
+    entries: list[_Entry], tree: dict[str, Any], title: str, generated: str | None
+) -> Iterator[str]:
+    def lines() -> Iterator[str]:
+        yield "{"
+        yield f'  "title": {_json_at(title, 1)},'
+        if generated is not None:
+            yield f'  "generated": {_json_at(generated, 1)},'
+        yield f'  "total": {tree["total"]},'
+        yield '  "classes": {'
+        families = list(tree["classes"].items())
+        for k, (family, classes) in enumerate(families):
+            comma = "," if k < len(families) - 1 else ""
+            yield f"    {json.dumps(family)}: {_json_at(classes, 2)}{comma}"
+        yield "  },"
+        if not entries:
+            yield '  "designs": []'
+        else:
+            yield '  "designs": ['
+            for k, entry in enumerate(entries):
+                yield f"    {entry.piece}" + ("," if k < len(entries) - 1 else "")
+            yield "  ]"
+        yield "}"
+
+    return _chunked(lines())
 
 
-def _csv_report(entries: list[Entry]) -> str:
+def _csv_report(
+    entries: list[_Entry], tree: dict[str, Any], title: str, generated: str | None
+) -> Iterator[str]:
     buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\r\n")
-    writer.writerow(CSV_HEADER)
-    for design_id, _, _, figures, classes in entries:
-        row = {
-            **{key: _cell(value) for key, value in classes.items()},
-            "id": design_id,
-            "name": _cell(figures["name"]),
-            "grubler": _cell(figures["grubler"]),
-            "overconstraint": _cell(figures["overconstraint"]),
-        }
-        writer.writerow([row[key] for key in CSV_HEADER])
-    return buffer.getvalue()
+    csv.writer(buffer, lineterminator="\r\n").writerow(CSV_HEADER)
+    return _chunked(itertools.chain([buffer.getvalue()], (e.piece for e in entries)), "", "")
 
 
 # --- Markdown
@@ -301,35 +458,34 @@ def _md_design_row(design_id: str, figures: Mapping[str, Any]) -> str:
 
 
 def _markdown_report(
-    entries: list[Entry], tree: dict[str, Any], title: str, generated: str | None
-) -> str:
-    by_id = {e[0]: e for e in entries}
-    lines = [f"# {_md(title)}", ""]
-    summary = f"{tree['total']} designs."
-    if generated is not None:
-        summary += f" Generated {_md(generated)}."
-    lines += [summary, ""]
+    entries: list[_Entry], tree: dict[str, Any], title: str, generated: str | None
+) -> Iterator[str]:
+    by_id = {e.id: e for e in entries}
     header = "| " + " | ".join((*_FIGURE_COLUMNS, "Actuation")) + " |"
     rule = "| --- | --- | ---: | ---: | --- | ---: | ---: | --- |"
-    for family, heading in FAMILIES.items():
-        classes = tree["classes"][family]
-        lines += [f"## {heading}", "", f"| {heading} | Designs |", "| --- | ---: |"]
-        for label, node in classes.items():
-            shown = _md_code(label) if family == "notation" and label != UNKNOWN else _md(label)
-            lines.append(f"| {shown} | {node['count']} |")
-        lines.append("")
-        for label, node in classes.items():
-            shown = _md_code(label) if family == "notation" and label != UNKNOWN else _md(label)
-            count = node["count"]
-            lines += [
-                f"### {heading}: {shown} ({count} design{'s' if count != 1 else ''})",
-                "",
-                header,
-                rule,
-            ]
-            lines += [_md_design_row(i, by_id[i][3]) for i in node["designs"]]
-            lines.append("")
-    return "\n".join(lines)
+
+    def lines() -> Iterator[str]:
+        yield from (f"# {_md(title)}", "")
+        summary = f"{tree['total']} designs."
+        if generated is not None:
+            summary += f" Generated {_md(generated)}."
+        yield from (summary, "")
+        for family, heading in FAMILIES.items():
+            classes = tree["classes"][family]
+            yield from (f"## {heading}", "", f"| {heading} | Designs |", "| --- | ---: |")
+            for label, node in classes.items():
+                shown = _md_code(label) if family == "notation" and label != UNKNOWN else _md(label)
+                yield f"| {shown} | {node['count']} |"
+            yield ""
+            for label, node in classes.items():
+                shown = _md_code(label) if family == "notation" and label != UNKNOWN else _md(label)
+                count = node["count"]
+                yield f"### {heading}: {shown} ({count} design{'s' if count != 1 else ''})"
+                yield from ("", header, rule)
+                yield from (by_id[i].piece for i in node["designs"])
+                yield ""
+
+    return _chunked(lines(), "")
 
 
 # --- HTML
@@ -400,21 +556,6 @@ def _html_figure_cells(figures: Mapping[str, Any]) -> str:
     )
 
 
-def _html_design_rows(
-    ids: Iterable[str], anchors: Mapping[str, str], by_id: Mapping[str, Entry]
-) -> list[str]:
-    rows = []
-    for design_id in ids:
-        figures = by_id[design_id][3]
-        name = _h(figures["name"] or design_id)
-        rows.append(
-            f'<tr><td><a href="#{anchors[design_id]}">{name}</a></td>'
-            + _html_figure_cells(figures)
-            + "</tr>"
-        )
-    return rows
-
-
 _HTML_HEAD_ROW = (
     '<tr><th>Design</th><th>Notation</th><th class="num">DOF</th><th class="num">DOM</th>'
     '<th>Motion</th><th class="num">Grübler</th><th class="num">Overconstraint</th>'
@@ -423,10 +564,9 @@ _HTML_HEAD_ROW = (
 
 
 def _html_report(
-    entries: list[Entry], tree: dict[str, Any], title: str, generated: str | None
-) -> str:
-    by_id = {e[0]: e for e in entries}
-    anchors = {e[0]: f"design-{i + 1}" for i, e in enumerate(entries)}
+    entries: list[_Entry], tree: dict[str, Any], title: str, generated: str | None
+) -> Iterator[str]:
+    by_id = {e.id: (i, e) for i, e in enumerate(entries)}
     family_anchor = {family: f"family-{family.replace('_', '-')}" for family in FAMILIES}
     class_anchor: dict[tuple[str, str], str] = {}
     for family in FAMILIES:
@@ -438,91 +578,98 @@ def _html_report(
             return _html_code(label)
         return _h(label)
 
-    out = [
-        "<!DOCTYPE html>",
-        '<html lang="en">',
-        "<head>",
-        '<meta charset="utf-8">',
-        '<meta name="viewport" content="width=device-width, initial-scale=1">',
-        f"<title>{_h(title)}</title>",
-        f"<style>\n{_CSS}\n</style>",
-        "</head>",
-        "<body>",
-        "<main>",
-        f"<h1>{_h(title)}</h1>",
-    ]
-    summary = f"{tree['total']} designs in {len(FAMILIES)} class families."
-    if generated is not None:
-        summary += f" Generated {generated}."
-    out.append(f'<p class="summary">{_h(summary)}</p>')
+    def row(design_id: str) -> str:
+        i, entry = by_id[design_id]
+        return f'<tr><td><a href="#design-{i + 1}">{entry.name}</a></td>{entry.piece}</tr>'
 
-    # table of contents
-    out += ['<nav class="toc">', "<h2>Contents</h2>", "<ul>"]
-    for family, heading in FAMILIES.items():
-        items = ", ".join(
-            f'<a href="#{class_anchor[(family, label)]}">{shown(family, label)}</a>'
-            f" ({node['count']})"
-            for label, node in tree["classes"][family].items()
+    def lines() -> Iterator[str]:
+        yield from (
+            "<!DOCTYPE html>",
+            '<html lang="en">',
+            "<head>",
+            '<meta charset="utf-8">',
+            '<meta name="viewport" content="width=device-width, initial-scale=1">',
+            f"<title>{_h(title)}</title>",
+            f"<style>\n{_CSS}\n</style>",
+            "</head>",
+            "<body>",
+            "<main>",
+            f"<h1>{_h(title)}</h1>",
         )
-        out.append(
-            f'<li><a href="#{family_anchor[family]}">{_h(heading)}</a>'
-            f"<ul><li>{items}</li></ul></li>"
-        )
-    out.append('<li><a href="#designs">Designs and their diagrams</a></li>')
-    out += ["</ul>", "</nav>"]
+        summary = f"{tree['total']} designs in {len(FAMILIES)} class families."
+        if generated is not None:
+            summary += f" Generated {generated}."
+        yield f'<p class="summary">{_h(summary)}</p>'
 
-    # a section per family, a subsection per class
-    for family, heading in FAMILIES.items():
-        classes = tree["classes"][family]
-        out += [
-            f'<section id="{family_anchor[family]}">',
-            f"<h2>{_h(heading)}</h2>",
-            "<table>",
-            f'<tr><th>{_h(heading)}</th><th class="num">Designs</th></tr>',
-        ]
-        for label, node in classes.items():
-            out.append(
-                f'<tr><td><a href="#{class_anchor[(family, label)]}">{shown(family, label)}</a>'
-                f"</td>{_num(node['count'])}</tr>"
-            )
-        out.append("</table>")
-        for label, node in classes.items():
-            count = node["count"]
-            out += [
-                f'<section id="{class_anchor[(family, label)]}">',
-                f"<h3>{_h(heading)}: {shown(family, label)} "
-                f'<span class="muted">({count} design{"s" if count != 1 else ""})</span></h3>',
-                '<table class="designs">',
-                _HTML_HEAD_ROW,
-                *_html_design_rows(node["designs"], anchors, by_id),
-                "</table>",
-                "</section>",
-            ]
-        out.append("</section>")
-
-    # every design: figures, classes, diagram
-    out += ['<section id="designs">', "<h2>Designs and their diagrams</h2>"]
-    for design_id, design, _, figures, classes in entries:
-        out += [
-            f'<article class="design" id="{anchors[design_id]}">',
-            f"<h3>{_h(figures['name'] or design_id)} "
-            f'<span class="muted">{_html_code(design_id)}</span></h3>',
-            "<table>",
-            _HTML_HEAD_ROW.replace("<th>Design</th>", ""),
-            f"<tr>{_html_figure_cells(figures)}</tr>",
-            "</table>",
-            '<ul class="classes">',
-        ]
+        # table of contents
+        yield from ('<nav class="toc">', "<h2>Contents</h2>", "<ul>")
         for family, heading in FAMILIES.items():
-            label = class_label(classes[family])
-            out.append(
-                f"<li><span>{_h(heading)}</span> "
-                f'<a href="#{class_anchor[(family, label)]}">{shown(family, label)}</a></li>'
+            items = ", ".join(
+                f'<a href="#{class_anchor[(family, label)]}">{shown(family, label)}</a>'
+                f" ({node['count']})"
+                for label, node in tree["classes"][family].items()
             )
-        out += [
-            "</ul>",
-            f'<div class="diagram">{composition_svg(design).strip()}</div>',
-            "</article>",
-        ]
-    out += ["</section>", "</main>", "</body>", "</html>"]
-    return "\n".join(out) + "\n"
+            yield (
+                f'<li><a href="#{family_anchor[family]}">{_h(heading)}</a>'
+                f"<ul><li>{items}</li></ul></li>"
+            )
+        yield from ('<li><a href="#designs">Designs and their diagrams</a></li>', "</ul>", "</nav>")
+
+        # a section per family, a subsection per class
+        for family, heading in FAMILIES.items():
+            classes = tree["classes"][family]
+            yield from (
+                f'<section id="{family_anchor[family]}">',
+                f"<h2>{_h(heading)}</h2>",
+                "<table>",
+                f'<tr><th>{_h(heading)}</th><th class="num">Designs</th></tr>',
+            )
+            for label, node in classes.items():
+                yield (
+                    f'<tr><td><a href="#{class_anchor[(family, label)]}">'
+                    f"{shown(family, label)}</a></td>{_num(node['count'])}</tr>"
+                )
+            yield "</table>"
+            for label, node in classes.items():
+                count = node["count"]
+                yield from (
+                    f'<section id="{class_anchor[(family, label)]}">',
+                    f"<h3>{_h(heading)}: {shown(family, label)} "
+                    f'<span class="muted">({count} design{"s" if count != 1 else ""})</span></h3>',
+                    '<table class="designs">',
+                    _HTML_HEAD_ROW,
+                )
+                yield from (row(i) for i in node["designs"])
+                yield from ("</table>", "</section>")
+            yield "</section>"
+
+        # every design: figures, classes, diagram
+        yield from ('<section id="designs">', "<h2>Designs and their diagrams</h2>")
+        for i, entry in enumerate(entries):
+            yield from (
+                f'<article class="design" id="design-{i + 1}">',
+                f'<h3>{entry.name} <span class="muted">{_html_code(entry.id)}</span></h3>',
+                "<table>",
+                _HTML_HEAD_ROW.replace("<th>Design</th>", ""),
+                f"<tr>{entry.piece}</tr>",
+                "</table>",
+                '<ul class="classes">',
+            )
+            for (family, heading), label in zip(FAMILIES.items(), entry.labels, strict=True):
+                yield (
+                    f"<li><span>{_h(heading)}</span> "
+                    f'<a href="#{class_anchor[(family, label)]}">{shown(family, label)}</a></li>'
+                )
+            svg = zlib.decompress(entry.diagram).decode("utf-8")
+            yield from ("</ul>", f'<div class="diagram">{svg}</div>', "</article>")
+        yield from ("</section>", "</main>", "</body>", "</html>")
+
+    return _chunked(lines())
+
+
+_WRITERS: dict[str, Callable[[list[_Entry], dict[str, Any], str, str | None], Iterator[str]]] = {
+    "json": _json_report,
+    "csv": _csv_report,
+    "md": _markdown_report,
+    "html": _html_report,
+}

@@ -504,6 +504,8 @@ def enumerate_chains(
         excess_cap = dof - 1 if len(degrees) > 1 else dof
         for skeleton in _skeletons(degrees, binaries, excess_cap, clock):
             for lengths in _distributions(skeleton, binaries, excess_cap, clock):
+                if len(candidates) % 256 == 0:
+                    clock.check()
                 candidates.append(_chain_graph(links, skeleton, lengths))
     return _representatives(candidates, clock)
 

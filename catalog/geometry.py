@@ -22,7 +22,9 @@ with sines and cosines, and the same number times the length scale of the design
 
 from __future__ import annotations
 
+import bisect
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -44,6 +46,7 @@ __all__ = [
     "joint_nature",
     "length_scale",
     "line_distance",
+    "line_distances",
     "line_relation",
     "normalised_line",
     "pair_relations",
@@ -56,6 +59,7 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
+IntArray = NDArray[np.intp]
 
 ANGLE_TOL = 1e-7
 """Default angular tolerance (radians) for parallel / perpendicular decisions."""
@@ -569,10 +573,18 @@ def line_distance(
     ``|n1·m2 + n2·m1| / |n1 × n2|``; for lines within ``angle`` of parallel the
     separation ``|m1 - sign(n1·n2) m2|``.
     """
+    return float(line_distances(n1, m1, n2, m2, angle))
+
+
+def line_distances(
+    n1: ArrayLike, m1: ArrayLike, n2: ArrayLike, m2: ArrayLike, angle: float = ANGLE_TOL
+) -> FloatArray:
+    """:func:`line_distance` of many pairs of lines: ``(..., 3)`` each, broadcast
+    together; returns the distances (metres), shape ``(...)``."""
     a, ma = _normalise_lines(n1, m1)
     b, mb = _normalise_lines(n2, m2)
     _, _, d, _ = _pair_measures(a, ma, b, mb, angle)
-    return float(d)
+    return d
 
 
 def pair_relations(
@@ -620,6 +632,56 @@ def pair_relations(
 
 # ------------------------------------------------------------------------------- sets
 
+_SCAN = 16
+"""Up to this many representatives (or clusters) are compared one by one; beyond,
+a :class:`_Grid` of their positions finds the few near a new member."""
+
+
+class _Grid:
+    """Points ``(3,)`` hashed into cubic cells of edge ``size``.
+
+    Every point within ``size / 2`` of a query (in any norm up to the Euclidean one)
+    lies in one of the 27 cells around the query's cell, so a neighbour search reads
+    those cells only. The grid only narrows the search: callers decide with the
+    exact test on what it returns.
+    """
+
+    def __init__(self, size: float) -> None:
+        self.size = size
+        self.cells: dict[tuple[int, int, int], list[int]] = {}
+
+    def _cell(self, x: FloatArray) -> tuple[int, int, int]:
+        s = self.size
+        a, b, c = x.tolist()
+        return (math.floor(a / s), math.floor(b / s), math.floor(c / s))
+
+    def add(self, index: int, x: FloatArray) -> None:
+        self.cells.setdefault(self._cell(x), []).append(index)
+
+    def near(self, x: FloatArray) -> list[int]:
+        """The indices in the 27 cells around ``x``, ascending."""
+        i, j, k = self._cell(x)
+        cells = self.cells
+        found: list[int] = []
+        for a in (i - 1, i, i + 1):
+            for b in (j - 1, j, j + 1):
+                for c in (k - 1, k, k + 1):
+                    members = cells.get((a, b, c))
+                    if members:
+                        found.extend(members)
+        found.sort()
+        return found
+
+
+def _cell_size(radius: float, top: float) -> float:
+    """Cell edge of a :class:`_Grid` that finds the points within ``radius``.
+
+    ``2 * radius``, enlarged where needed so that coordinates up to ``top`` in
+    magnitude divided by it stay well inside the range of floats (a zero or tiny
+    ``radius``).
+    """
+    return max(2.0 * radius, max(top, 1.0) * 2.0**-40)
+
 
 def parallel_groups(directions: ArrayLike, tol: Tolerance | float = ANGLE_TOL) -> list[list[int]]:
     """Classes of parallel directions among ``directions`` ``(N, 3)``.
@@ -631,6 +693,13 @@ def parallel_groups(directions: ArrayLike, tol: Tolerance | float = ANGLE_TOL) -
     representative keeps the partition deterministic and stops a slow drift from
     chaining unrelated directions together. Returns only classes of two or more, each
     sorted, ordered by first index.
+
+    Beyond a few classes the representatives are hashed into a grid on the unit
+    sphere (cells of 3 × ``angle``, a representative within ``angle`` of ``±n`` has
+    a chord of at most √2 × ``angle``), so each direction is compared with the
+    representatives near ``n`` and ``-n`` only: O(N) for N directions in few
+    directions per neighbourhood, with the same partition as the comparison with
+    every representative.
     """
     angle = tol.angle if isinstance(tol, Tolerance) else float(tol)
     if np.size(directions) == 0:
@@ -638,29 +707,36 @@ def parallel_groups(directions: ArrayLike, tol: Tolerance | float = ANGLE_TOL) -
     d = unit(_as_vectors(directions, "directions").reshape(-1, 3))
     reps: list[int] = []
     classes: list[list[int]] = []
+    grid: _Grid | None = None
     for i in range(len(d)):
-        if reps:
-            s = np.linalg.norm(cross(d[reps], d[i]), axis=1)
+        if grid is None:
+            near = list(range(len(reps)))
+        else:
+            near = sorted(set(grid.near(d[i]) + grid.near(-d[i])))
+        if near:
+            s = np.linalg.norm(cross(d[[reps[k] for k in near]], d[i]), axis=1)
             k = int(np.argmin(s))
             if s[k] <= angle:
-                classes[k].append(i)
+                classes[near[k]].append(i)
                 continue
         reps.append(i)
         classes.append([i])
+        if grid is not None:
+            grid.add(len(reps) - 1, d[i])
+        elif len(reps) > _SCAN:
+            grid = _Grid(_cell_size(1.5 * angle, 1.0))
+            for k, r in enumerate(reps):
+                grid.add(k, d[r])
     return [sorted(c) for c in classes if len(c) >= 2]
 
 
 def _cross_matrices(n: FloatArray) -> FloatArray:
     """``[n]×`` for each row of ``n`` ``(N, 3)``: shape ``(N, 3, 3)``."""
-    z = np.zeros(len(n))
-    return np.stack(
-        [
-            np.stack([z, -n[:, 2], n[:, 1]], axis=1),
-            np.stack([n[:, 2], z, -n[:, 0]], axis=1),
-            np.stack([-n[:, 1], n[:, 0], z], axis=1),
-        ],
-        axis=1,
-    )
+    out = np.zeros((len(n), 3, 3))
+    out[:, 0, 1], out[:, 0, 2] = -n[:, 2], n[:, 1]
+    out[:, 1, 0], out[:, 1, 2] = n[:, 2], -n[:, 0]
+    out[:, 2, 0], out[:, 2, 1] = -n[:, 1], n[:, 0]
+    return out
 
 
 def _common_point(n: FloatArray, m: FloatArray, q: FloatArray) -> FloatArray:
@@ -668,10 +744,13 @@ def _common_point(n: FloatArray, m: FloatArray, q: FloatArray) -> FloatArray:
 
     Minimises ``sum |n_i × x + m_i|² + sum |x - q_j|²`` (the squared distances).
     """
-    a = np.vstack([_cross_matrices(n).reshape(-1, 3), np.tile(np.eye(3), (len(q), 1))])
-    b = np.concatenate([-m.reshape(-1), q.reshape(-1)])
+    a: FloatArray = _cross_matrices(n).reshape(-1, 3)
+    b: FloatArray = -m.reshape(-1)
+    if len(q):
+        a = np.vstack([a, np.tile(np.eye(3), (len(q), 1))])
+        b = np.concatenate([b, q.reshape(-1)])
     x, *_ = np.linalg.lstsq(a, b, rcond=None)
-    result: FloatArray = x
+    result: FloatArray = np.asarray(x, dtype=np.float64)
     return result
 
 
@@ -685,6 +764,10 @@ def _has_crossing(n: FloatArray, angle: float) -> bool:
     """Whether some two of the unit directions ``n`` ``(N, 3)`` are not parallel."""
     if len(n) < 2:
         return False
+    # a first direction not parallel to some other is the usual witness
+    first = np.linalg.norm(cross(n[:1, None, :], n[None, :, :]), axis=2)
+    if np.any(first > angle):
+        return True
     s = np.linalg.norm(cross(n[:, None, :], n[None, :, :]), axis=2)
     return bool(np.any(s > angle))
 
@@ -709,28 +792,105 @@ def concurrency_point(
     return x, float(np.max(_line_gaps(x, nn, mm)))
 
 
+_PAIR_BLOCK = 1 << 16
+"""Line pairs screened at once by :func:`_crossing_points` (bounds its memory)."""
+
+
+def _pair_blocks(count: int) -> Iterator[tuple[IntArray, IntArray]]:
+    """The index pairs ``i < j`` of ``count`` items in row-major order (the order of
+    ``np.triu_indices(count, 1)``), in blocks of whole rows of about
+    :data:`_PAIR_BLOCK` pairs."""
+    start = 0
+    while start < count - 1:
+        stop, size = start, 0
+        while stop < count - 1 and (size == 0 or size + count - 1 - stop <= _PAIR_BLOCK):
+            size += count - 1 - stop
+            stop += 1
+        rows = np.arange(start, stop)
+        i = np.repeat(rows, count - 1 - rows)
+        j = np.concatenate([np.arange(r + 1, count) for r in range(start, stop)])
+        yield i, j
+        start = stop
+
+
 def _crossing_points(n: FloatArray, m: FloatArray, tol: Tolerance) -> list[FloatArray]:
     """Intersection points of the pairs of non-parallel lines that meet, in pair order."""
-    count = len(n)
-    if count < 2:
-        return []
-    i, j = np.triu_indices(count, k=1)
-    s, _, d, parallel = _pair_measures(n[i], m[i], n[j], m[j], tol.angle)
-    keep = ~parallel & (d <= tol.length)
-    i, j = i[keep], j[keep]
-    if len(i) == 0:
-        return []
-    a, b = n[i], n[j]
-    pa, pb = cross(a, m[i]), cross(b, m[j])
-    w0 = pa - pb
-    cos = np.sum(a * b, axis=1)
-    da = np.sum(a * w0, axis=1)
-    db = np.sum(b * w0, axis=1)
-    denom = s[keep] ** 2
-    ta = (cos * db - da) / denom
-    tb = (db - cos * da) / denom
-    mid = 0.5 * ((pa + ta[:, None] * a) + (pb + tb[:, None] * b))
-    return list(mid)
+    out: list[FloatArray] = []
+    for i, j in _pair_blocks(len(n)):
+        s, _, d, parallel = _pair_measures(n[i], m[i], n[j], m[j], tol.angle)
+        keep = ~parallel & (d <= tol.length)
+        i, j = i[keep], j[keep]
+        if len(i) == 0:
+            continue
+        a, b = n[i], n[j]
+        pa, pb = cross(a, m[i]), cross(b, m[j])
+        w0 = pa - pb
+        cos = np.sum(a * b, axis=1)
+        da = np.sum(a * w0, axis=1)
+        db = np.sum(b * w0, axis=1)
+        denom = s[keep] ** 2
+        ta = (cos * db - da) / denom
+        tb = (db - cos * da) / denom
+        mid = 0.5 * ((pa + ta[:, None] * a) + (pb + tb[:, None] * b))
+        out.extend(mid)
+    return out
+
+
+def _clusters(candidates: list[FloatArray], radius: float) -> list[list[FloatArray]]:
+    """Candidates in order, each joining the first cluster whose first candidate is
+    within ``radius`` (metres) and otherwise starting one.
+
+    Beyond a few clusters their first candidates are hashed into a :class:`_Grid` of
+    cells of ``2 * radius``, so that a candidate is compared with the clusters near
+    it only: O(K) for K candidates, the clusters the same as comparing with all.
+    """
+    clusters: list[list[FloatArray]] = []
+    grid: _Grid | None = None
+    for x in candidates:
+        near = range(len(clusters)) if grid is None else grid.near(x)
+        for k in near:
+            if float(np.linalg.norm(x - clusters[k][0])) <= radius:
+                clusters[k].append(x)
+                break
+        else:
+            clusters.append([x])
+            if grid is not None:
+                grid.add(len(clusters) - 1, x)
+            elif len(clusters) > _SCAN:
+                top = float(np.max(np.abs(np.array(candidates))))
+                grid = _Grid(_cell_size(radius, top))
+                for k, cluster in enumerate(clusters):
+                    grid.add(k, cluster[0])
+    return clusters
+
+
+SetKey = tuple[tuple[int, ...], tuple[int, ...]]
+
+
+def _maximal(keys: list[SetKey]) -> list[SetKey]:
+    """The keys (distinct ``(lines, points)``) contained in no other, sorted.
+
+    A key is compared only with the larger keys that share its rarest member, which
+    are all the keys that could contain it.
+    """
+    members = [frozenset([("l", i) for i in ls] + [("p", k) for k in ps]) for ls, ps in keys]
+    holding: dict[tuple[str, int], list[tuple[int, int]]] = {}
+    for index, found in enumerate(members):
+        for member in found:
+            holding.setdefault(member, []).append((-len(found), index))
+    for entries in holding.values():
+        entries.sort()
+    out = []
+    for index, found in enumerate(members):
+        size = len(found)
+        # the larger keys holding each member come first in its list
+        larger = {m: bisect.bisect_left(holding[m], (-size, -1)) for m in found}
+        rarest = min(found, key=lambda m: (larger[m], m))
+        entries = holding[rarest][: larger[rarest]]
+        if not any(found < members[other] for _, other in entries):
+            out.append(keys[index])
+    out.sort()
+    return out
 
 
 def concurrent_groups(
@@ -765,6 +925,13 @@ def concurrent_groups(
     then recomputed in least squares over the members and the membership re-checked
     until it is stable. Duplicate sets and sets contained in another are dropped.
     Coincident points alone (two spherical centres at one place) form a set too.
+
+    Cost: the pairs of lines are screened as arrays (N²/2 pairs, in blocks); the
+    clustering hashes the clusters into a grid of cells of ``2 * tol.length``, the
+    membership of a cluster is one array operation over the lines, and a set is
+    compared only with the larger sets sharing its rarest member. So the work beyond
+    the screen grows with the number of crossing points, not with its square: for
+    coplanar axes, which all meet one another, that is linear in the N²/2 sets found.
     """
     if np.size(line_n):
         n, m = _normalise_lines(line_n, line_m)
@@ -772,25 +939,23 @@ def concurrent_groups(
     else:
         n, m = np.zeros((0, 3)), np.zeros((0, 3))
     q = _as_points(points)
-    candidates = _crossing_points(n, m, tol) + list(q)
-    clusters: list[list[FloatArray]] = []
-    for x in candidates:
-        for cluster in clusters:
-            if float(np.linalg.norm(x - cluster[0])) <= tol.length:
-                cluster.append(x)
-                break
-        else:
-            clusters.append([x])
+    clusters = _clusters(_crossing_points(n, m, tol) + list(q), tol.length)
 
-    def members(x: FloatArray) -> tuple[tuple[int, ...], tuple[int, ...]]:
-        on_lines = np.flatnonzero(_line_gaps(x, n, m) <= tol.length)
-        at_points = np.flatnonzero(np.linalg.norm(q - x, axis=1) <= tol.length)
+    def members(x: FloatArray) -> SetKey:
+        on_lines = np.flatnonzero(_line_gaps(x, n, m) <= tol.length) if len(n) else ()
+        at_points = np.flatnonzero(np.linalg.norm(q - x, axis=1) <= tol.length) if len(q) else ()
         return tuple(int(k) for k in on_lines), tuple(int(k) for k in at_points)
 
-    def determined(ls: tuple[int, ...], ps: tuple[int, ...]) -> bool:
-        return len(ps) >= 1 or _has_crossing(n[list(ls)], tol.angle)
+    crossing: dict[tuple[int, ...], bool] = {}
 
-    found: dict[tuple[tuple[int, ...], tuple[int, ...]], FloatArray] = {}
+    def determined(ls: tuple[int, ...], ps: tuple[int, ...]) -> bool:
+        if ps:
+            return True
+        if ls not in crossing:
+            crossing[ls] = _has_crossing(n[list(ls)], tol.angle)
+        return crossing[ls]
+
+    found: dict[SetKey, FloatArray] = {}
     for cluster in clusters:
         x = np.mean(cluster, axis=0)
         ls, ps = members(x)
@@ -802,18 +967,10 @@ def concurrent_groups(
             if new == (ls, ps):
                 break
             ls, ps = new
-        if len(ls) + len(ps) >= 2 and determined(ls, ps) and (ls, ps) not in found:
+        if len(ls) + len(ps) >= 2 and (ls, ps) not in found and determined(ls, ps):
             found[(ls, ps)] = x
 
-    keys = list(found)
-    sets = [(set(ls), set(ps)) for ls, ps in keys]
-    maximal = [
-        key
-        for key, (la, pa) in zip(keys, sets, strict=True)
-        if not any((la <= lb and pa <= pb) and (la, pa) != (lb, pb) for lb, pb in sets)
-    ]
-    maximal.sort()
-    return [(list(ls), list(ps), found[(ls, ps)]) for ls, ps in maximal]
+    return [(list(ls), list(ps), found[(ls, ps)]) for ls, ps in _maximal(list(found))]
 
 
 # -------------------------------------------------------------------- rigid transforms

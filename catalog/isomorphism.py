@@ -20,24 +20,36 @@ axis of a U joint (joined to its joint and to the link on its side), a relation
 node for each adjacent pair (labelled with the Fig. 6 situation, joined to the
 two axes), a set node for each supplementary set and a metric node for each
 metric condition (joined to its axes, the edge labelled with the quantity).
+
+Every search and the comparison take a time budget (seconds): VF2 reads the clock
+at each candidate pair, the comparison at each of its steps, and past the budget
+they raise :class:`~catalog.errors.TimeBudgetExceededError` rather than answer in
+part.
 """
 
 from __future__ import annotations
 
+import itertools
 import time
 from collections.abc import Callable, Hashable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
 
 import networkx as nx
+import numpy as np
 from networkx.algorithms import isomorphism as nxiso
+from numpy.typing import NDArray
 
 from catalog.errors import TimeBudgetExceededError
+from catalog.geometry import Tolerance
 from catalog.model import Design, JointType
 from catalog.topology.constraints import Annotations, annotate
 
 Level = Literal["composition", "topology"]
 LEVELS: tuple[Level, ...] = ("composition", "topology")
+
+FloatArray = NDArray[np.float64]
+_NONE: FloatArray = np.zeros((0, 3))
 
 #: the key's algorithm and version; stored with every key
 KEY_ALGORITHM = "wl-nx-1"
@@ -157,17 +169,95 @@ def _same_label(a: Mapping[str, Any], b: Mapping[str, Any]) -> bool:
     return bool(a.get("label") == b.get("label"))
 
 
-class _TimedMatcher(nxiso.GraphMatcher):  # type: ignore[misc]
-    """VF2 that stops at a deadline: the clock is read at every candidate pair."""
+Colours = tuple[dict[Hashable, str], dict[Hashable, str]]
 
-    def __init__(self, g1: nx.Graph, g2: nx.Graph, deadline: float | None) -> None:
+
+def _colours(g1: nx.Graph, g2: nx.Graph) -> Colours:
+    """The Weisfeiler-Lehman colour of every node of both graphs (node and edge labels,
+    :data:`WL_ITERATIONS` rounds). An isomorphism maps each node onto one of the same
+    colour, so pairing only such nodes prunes VF2's search without changing what it
+    yields nor in which order."""
+
+    def colour(g: nx.Graph) -> dict[Hashable, str]:
+        rounds = nx.weisfeiler_lehman_subgraph_hashes(
+            g, edge_attr="label", node_attr="label", iterations=WL_ITERATIONS, digest_size=16
+        )
+        return {node: hashes[-1] for node, hashes in rounds.items()}
+
+    return colour(g1), colour(g2)
+
+
+class _TimedMatcher(nxiso.GraphMatcher):  # type: ignore[misc]
+    """VF2 that stops at a deadline: the clock is read at every candidate pair.
+
+    With ``colours`` (:func:`_colours`) only nodes of the same colour are paired.
+    """
+
+    def __init__(
+        self, g1: nx.Graph, g2: nx.Graph, deadline: float | None, colours: Colours | None = None
+    ) -> None:
         super().__init__(g1, g2, node_match=_same_label, edge_match=_same_label)
         self.deadline = deadline
+        self.colours = colours
+
+    def syntactic_feasibility(self, G1_node: Hashable, G2_node: Hashable) -> bool:
+        if self.colours is not None and self.colours[0][G1_node] != self.colours[1][G2_node]:
+            return False
+        return bool(super().syntactic_feasibility(G1_node, G2_node))
 
     def semantic_feasibility(self, G1_node: Hashable, G2_node: Hashable) -> bool:
         if self.deadline is not None and time.perf_counter() > self.deadline:
             raise TimeBudgetExceededError("the isomorphism search ran past its time budget")
         return bool(super().semantic_feasibility(G1_node, G2_node))
+
+
+class _AxisMatcher(_TimedMatcher):
+    """VF2 over topology graphs that keeps the angles between the axes as well.
+
+    A node carrying an axis direction (a joint, or an axis of a U) is paired only
+    with one whose ``|cos|`` to each axis paired so far is the same within
+    ``margin``: a rigid motion (and a scale) keeps every angle, so this drops only
+    isomorphisms under which the axes cannot be congruent, and yields the others in
+    VF2's order.
+    """
+
+    def __init__(
+        self,
+        g1: nx.Graph,
+        g2: nx.Graph,
+        deadline: float | None,
+        directions: tuple[dict[Hashable, FloatArray], dict[Hashable, FloatArray]],
+        margin: float,
+    ) -> None:
+        super().__init__(g1, g2, deadline, _colours(g1, g2))
+        self.directions = directions
+        self.margin = margin
+
+    def semantic_feasibility(self, G1_node: Hashable, G2_node: Hashable) -> bool:
+        if not super().semantic_feasibility(G1_node, G2_node):
+            return False
+        dirs_1, dirs_2 = self.directions
+        u, v = dirs_1.get(G1_node), dirs_2.get(G2_node)
+        if u is None or v is None:
+            return True
+        paired = [(p, q) for p, q in self.core_1.items() if p in dirs_1 and q in dirs_2]
+        if not paired:
+            return True
+        left = np.array([dirs_1[p] for p, _ in paired]) @ u
+        right = np.array([dirs_2[q] for _, q in paired]) @ v
+        return bool(np.all(np.abs(np.abs(left) - np.abs(right)) <= self.margin))
+
+
+def _axis_directions(design: Design) -> dict[Hashable, FloatArray]:
+    """The unit direction of each topology-graph node that carries an axis."""
+    from catalog import geometry
+    from catalog.topology.constraints import axis_elements
+
+    return {
+        _axis_node(design, e.name): geometry.unit(np.asarray(e.direction, dtype=float))
+        for e in axis_elements(design)
+        if e.kind != "point" and e.direction is not None
+    }
 
 
 def match(
@@ -223,6 +313,7 @@ def classes(
     buckets: dict[str, list[tuple[nx.Graph, list[Hashable]]]] = {}
     order: list[list[Hashable]] = []
     for ident, graph in graphs:
+        _past(deadline, "the isomorphism classes")
         bucket = buckets.setdefault(key(graph), [])
         for representative, members in bucket:
             if match(graph, representative, deadline=deadline) is not None:
@@ -251,6 +342,14 @@ class Found:
 
 def _deadline(time_budget: float | None) -> float | None:
     return None if time_budget is None else time.perf_counter() + time_budget
+
+
+def _past(deadline: float | None, what: str, step: str = "") -> None:
+    """Raise :class:`~catalog.errors.TimeBudgetExceededError` once ``deadline`` (a
+    ``time.perf_counter()`` value) has passed, naming what ran past it (and where)."""
+    if deadline is not None and time.perf_counter() > deadline:
+        where = f" ({step})" if step else ""
+        raise TimeBudgetExceededError(f"{what} ran past its time budget{where}")
 
 
 #: every level, with and without actuation
@@ -320,6 +419,7 @@ class Collection:
         candidates = self._index[(level, actuation)].get(graph_key(graph), [])
         found = []
         for ident in candidates:
+            _past(deadline, "the search")
             other = level_graph(self._designs[ident], level, actuation=actuation)
             mapping = match(graph, other, deadline=deadline)
             if mapping is not None:
@@ -362,6 +462,7 @@ class Collection:
         graph = level_graph(leg, level, actuation=actuation)
         out = []
         for ident in sorted(table.get((level, actuation), {}).get(graph_key(graph), set())):
+            _past(deadline, "the search by legs")
             legs = [
                 level_graph(x, level, actuation=actuation) for x in leg_designs(self.get(ident))
             ]
@@ -404,7 +505,7 @@ def _isomorphisms(
     g1: nx.Graph, g2: nx.Graph, deadline: float | None
 ) -> Iterator[dict[Hashable, Hashable]]:
     """The isomorphisms ``g1 -> g2``: the identity of names first when it is one (two
-    versions of one document), then VF2's."""
+    versions of one document), then VF2's (pairing nodes of the same colour only)."""
     if (g1.number_of_nodes(), g1.number_of_edges()) != (g2.number_of_nodes(), g2.number_of_edges()):
         return
     if (
@@ -416,7 +517,7 @@ def _isomorphisms(
         )
     ):
         yield {n: n for n in g1.nodes}
-    yield from _TimedMatcher(g1, g2, deadline).isomorphisms_iter()
+    yield from _TimedMatcher(g1, g2, deadline, _colours(g1, g2)).isomorphisms_iter()
 
 
 def _axis_map(a: Design, b: Design, mapping: Mapping_) -> dict[str, str]:
@@ -467,55 +568,92 @@ def _geometry_equal(a: Design, b: Design, mapping: Mapping_, allow_scale: bool) 
     return bool(congruence(kinds, da, pa, db, pb, allow_scale=allow_scale, explain=False).congruent)
 
 
-def _invariants(design: Design) -> tuple[Any, Any]:
-    """Mapping-free invariants of the axes: sorted pairwise angles (rad, unoriented) and
-    sorted pairwise distances (m) of lines and points. Congruent designs have equal
-    invariants under any mapping, so unequal ones settle a comparison at once."""
-    import numpy as np
+#: designs with up to this many axis elements compare every pairwise angle and
+#: distance (N²/2 of each, as arrays row by row); larger ones per-element figures
+PAIRWISE_ELEMENTS = 1024
 
+
+@dataclass(frozen=True)
+class _Invariants:
+    """Mapping-free invariants of a design's axes, each sorted.
+
+    ``pairwise``: ``angles`` are the pairwise angles (rad, unoriented) of the lines and
+    directions and ``distances`` the pairwise distances (m) of the lines and points.
+    Otherwise ``angles`` holds, per line or direction ``i``, ``Σ_j (n_i · n_j)²``
+    (``terms`` of them: a sum that a rotation keeps) and ``distances`` is empty.
+    """
+
+    pairwise: bool
+    angles: FloatArray
+    distances: FloatArray
+    terms: int
+
+
+def _invariants(design: Design, deadline: float | None = None) -> _Invariants:
+    """The invariants of the axes: congruent designs have equal invariants under any
+    mapping, so unequal ones settle a comparison at once. Checks ``deadline`` row by
+    row (:class:`~catalog.errors.TimeBudgetExceededError`)."""
     from catalog import geometry
     from catalog.topology.constraints import axis_elements
 
     elements = axis_elements(design)
-    dirs = [geometry.unit(np.asarray(e.direction)) for e in elements if e.kind != "point"]
+    oriented = [e.direction for e in elements if e.kind != "point"]
+    dirs = geometry.unit(np.array(oriented, dtype=float).reshape(-1, 3)) if oriented else _NONE
+    if len(elements) > PAIRWISE_ELEMENTS:
+        per_axis = np.einsum("ij,jk,ik->i", dirs, dirs.T @ dirs, dirs)
+        return _Invariants(False, np.sort(per_axis), _NONE[:, 0], len(dirs))
+    angles = []
+    for i in range(len(dirs) - 1):
+        _past(deadline, "the comparison", "comparing the axes")
+        u, v = dirs[i], dirs[i + 1 :]
+        sine = np.linalg.norm(geometry.cross(u, v), axis=1)
+        angles.append(np.arctan2(sine, np.abs(np.sum(u * v, axis=1))))
     located = [e for e in elements if e.kind != "direction"]
-    angles = sorted(
-        float(np.arctan2(np.linalg.norm(geometry.cross(u, v)), abs(float(u @ v))))
-        for i, u in enumerate(dirs)
-        for v in dirs[i + 1 :]
-    )
+    line = np.array([e.kind == "line" for e in located], dtype=bool)
+    points = np.array([e.point for e in located], dtype=float).reshape(-1, 3)
+    n = np.zeros_like(points)
+    if np.any(line):
+        n[line] = geometry.unit(np.array([e.direction for e in located if e.kind == "line"]))
+    m = geometry.cross(points, n)
     distances = []
-    for i, e in enumerate(located):
-        for f in located[i + 1 :]:
-            p, q = np.asarray(e.point, dtype=float), np.asarray(f.point, dtype=float)
-            if e.kind == "line" and f.kind == "line":
-                n1, n2 = (
-                    geometry.unit(np.asarray(e.direction)),
-                    geometry.unit(np.asarray(f.direction)),
-                )
-                distances.append(
-                    geometry.line_distance(n1, geometry.cross(p, n1), n2, geometry.cross(q, n2))
-                )
-            elif e.kind == "line" or f.kind == "line":
-                line, point = (e, q) if e.kind == "line" else (f, p)
-                n = geometry.unit(np.asarray(line.direction))
-                base = np.asarray(line.point, dtype=float)
-                distances.append(float(np.linalg.norm(geometry.cross(point - base, n))))
-            else:
-                distances.append(float(np.linalg.norm(p - q)))
-    return np.array(angles), np.sort(np.array(distances))
+    for i in range(len(located) - 1):
+        _past(deadline, "the comparison", "comparing the axes")
+        rest = slice(i + 1, None)
+        d = np.empty(len(located) - i - 1)
+        other_line = line[rest]
+        gap = points[rest] - points[i]
+        if line[i]:
+            both = other_line
+            d[both] = geometry.line_distances(n[i], m[i], n[rest][both], m[rest][both])
+            d[~both] = np.linalg.norm(geometry.cross(gap[~both], n[i]), axis=1)
+        else:
+            d[other_line] = np.linalg.norm(
+                geometry.cross(-gap[other_line], n[rest][other_line]), axis=1
+            )
+            d[~other_line] = np.linalg.norm(gap[~other_line], axis=1)
+        distances.append(d)
+    return _Invariants(
+        True,
+        np.sort(np.concatenate(angles)) if angles else _NONE[:, 0],
+        np.sort(np.concatenate(distances)) if distances else _NONE[:, 0],
+        len(dirs),
+    )
 
 
-def _invariants_agree(a: Design, b: Design, allow_scale: bool) -> bool:
-    import numpy as np
-
-    angles_a, dist_a = _invariants(a)
-    angles_b, dist_b = _invariants(b)
-    if angles_a.shape != angles_b.shape or dist_a.shape != dist_b.shape:
+def _invariants_agree(a: _Invariants, b: _Invariants, tol: Tolerance, allow_scale: bool) -> bool:
+    """Whether the invariants of two designs allow them to be congruent (similar with
+    ``allow_scale``), with margins of 10³ times the design's tolerances."""
+    if (a.pairwise, a.angles.shape, a.distances.shape) != (
+        b.pairwise,
+        b.angles.shape,
+        b.distances.shape,
+    ):
         return False
-    tol = a.tolerance()
-    if angles_a.size and float(np.max(np.abs(angles_a - angles_b))) > 1e3 * tol.angle:
+    # a per-axis sum of squared cosines moves by at most 4 × terms × the angle
+    margin = 1e3 * tol.angle * (1.0 if a.pairwise else 4.0 * a.terms)
+    if a.angles.size and float(np.max(np.abs(a.angles - b.angles))) > margin:
         return False
+    dist_a, dist_b = a.distances, b.distances
     if dist_a.size:
         if allow_scale:
             top_a, top_b = float(dist_a[-1]), float(dist_b[-1])
@@ -604,17 +742,57 @@ def _differences(a: Design, b: Design, mapping: Mapping_ | None) -> list[dict[st
     return out
 
 
-def similarity(g1: nx.Graph, g2: nx.Graph, time_budget: float = 2.0) -> tuple[float, str]:
+#: networkx's edit-distance search compares every node label with every node label
+#: and every edge with every edge before its clock starts; above this many such pairs
+#: (about 0.1 s of them) the similarity is the bound of a known mapping instead
+GED_MAX_PAIRS = 40_000
+
+
+def _edit_cost(g1: nx.Graph, g2: nx.Graph, mapping: Mapping[Hashable, Hashable]) -> int:
+    """The cost of the edit path that keeps the nodes ``mapping`` pairs (a node of
+    ``g1`` onto one of ``g2``, one to one) and deletes or inserts the others: unit
+    costs, a kept node or edge costing 1 when its label changes."""
+    kept = {u: v for u, v in mapping.items() if u in g1 and v in g2}
+    cost = sum(g1.nodes[u].get("label") != g2.nodes[v].get("label") for u, v in kept.items())
+    cost += (g1.number_of_nodes() - len(kept)) + (g2.number_of_nodes() - len(kept))
+    covered = 0
+    for u, v, label in g1.edges(data="label"):
+        a, b = kept.get(u), kept.get(v)
+        if a is not None and b is not None and g2.has_edge(a, b):
+            covered += 1
+            cost += label != g2.edges[a, b].get("label")
+        else:
+            cost += 1
+    return int(cost + g2.number_of_edges() - covered)
+
+
+def similarity(
+    g1: nx.Graph,
+    g2: nx.Graph,
+    time_budget: float = 2.0,
+    *,
+    mapping: Mapping[Hashable, Hashable] | None = None,
+) -> tuple[float, str]:
     """``1 - GED / (size of g1 + size of g2)`` in [0, 1], and how it was obtained.
 
     The graph edit distance (unit costs, labels must match) is networkx's exact
     search stopped at ``time_budget`` seconds, which gives the best edit path found
     so far: an upper bound of the distance, so a lower bound of the similarity
-    (``"ged"``, or ``"ged-bounded"`` when the search was cut short).
+    (``"ged"``, or ``"ged-bounded"`` when the search was cut short). Graphs whose
+    label comparisons before that search exceed :data:`GED_MAX_PAIRS`
+    (``|V1| |V2| + |E1| |E2|``) are not searched: the bound is the edit path that
+    keeps the nodes ``mapping`` pairs (``g1`` node to ``g2`` node; by default the
+    nodes of the same name), ``"ged-bounded"``.
     """
     size = g1.number_of_nodes() + g1.number_of_edges() + g2.number_of_nodes() + g2.number_of_edges()
     if size == 0:
         return 1.0, "ged"
+    pairs = (
+        g1.number_of_nodes() * g2.number_of_nodes() + g1.number_of_edges() * g2.number_of_edges()
+    )
+    if pairs > GED_MAX_PAIRS:
+        known = mapping if mapping is not None else {n: n for n in g1.nodes if n in g2}
+        return max(0.0, 1.0 - _edit_cost(g1, g2, known) / size), "ged-bounded"
     start = time.perf_counter()
     ged = nx.graph_edit_distance(
         g1, g2, node_match=_same_label, edge_match=_same_label, timeout=time_budget
@@ -638,11 +816,19 @@ def compare(
     ``geometry`` (congruent up to a rigid motion), ``geometry_up_to_scale``,
     ``mapping`` (joints and links, at the finest equal level, or null),
     ``differences`` (in the field's words), ``similarity`` and ``similarity_method``.
-    ``time_budget`` bounds the isomorphism searches (an error past it);
-    ``similarity_budget`` the edit-distance search (its best bound so far is kept).
+
+    ``time_budget`` (seconds) bounds the whole comparison but the similarity: every
+    step (annotations, isomorphism searches, the invariants of the axes, each
+    mapping tried for congruence, the differences) checks it and raises
+    :class:`~catalog.errors.TimeBudgetExceededError` past it. The similarity comes
+    last and gets what is left of it, at most ``similarity_budget`` (its best bound
+    so far is kept, see :func:`similarity`).
     """
     deadline = _deadline(time_budget)
-    ann_a, ann_b = annotate(a), annotate(b)
+    ann_a = annotate(a)
+    _past(deadline, "the comparison", "annotating a")
+    ann_b = annotate(b)
+    _past(deadline, "the comparison", "annotating b")
     comp = {
         act: next(
             _isomorphisms(
@@ -652,19 +838,27 @@ def compare(
         )
         for act in (True, False)
     }
+    _past(deadline, "the comparison", "matching the compositions")
     ta = topology_graph(a, ann_a)
     tb = topology_graph(b, ann_b)
-    topo = next(_isomorphisms(ta, tb, deadline), None) if comp[True] is not None else None
+    topologies = _isomorphisms(ta, tb, deadline) if comp[True] is not None else iter(())
+    topo = next(topologies, None)
+    _past(deadline, "the comparison", "matching the topologies")
     geometry = scaled = False
     mapping: Mapping_ | None = None
     if topo is not None:
         mapping = design_mapping(topo)
         # try the isomorphisms in turn (a symmetric design has many) while the
         # mapping-free invariants leave the question open
-        may_equal = a.has_geometry and b.has_geometry and _invariants_agree(a, b, False)
-        may_scale = a.has_geometry and b.has_geometry and _invariants_agree(a, b, True)
+        may_equal = may_scale = False
+        if a.has_geometry and b.has_geometry:
+            inv_a, inv_b = _invariants(a, deadline), _invariants(b, deadline)
+            may_equal = _invariants_agree(inv_a, inv_b, a.tolerance(), False)
+            may_scale = _invariants_agree(inv_a, inv_b, a.tolerance(), True)
         if may_scale:
-            for candidate in _isomorphisms(ta, tb, deadline):
+            directions = (_axis_directions(a), _axis_directions(b))
+            matcher = _AxisMatcher(ta, tb, deadline, directions, 1e3 * a.tolerance().angle)
+            for candidate in itertools.chain([topo], matcher.isomorphisms_iter()):
                 m = design_mapping(candidate)
                 if not scaled:
                     scaled = _geometry_equal(a, b, m, allow_scale=True)
@@ -674,14 +868,19 @@ def compare(
                     break
                 if scaled and not may_equal:
                     break
-                if deadline is not None and time.perf_counter() > deadline:
-                    break
+                _past(deadline, "the comparison", "trying the mappings for congruent axes")
     elif (found := comp[True]) is not None:
         mapping = design_mapping(found)
-    remaining = similarity_budget
-    if deadline is not None:
-        remaining = max(0.01, min(similarity_budget, deadline - time.perf_counter()))
-    sim, method = similarity(ta, tb, remaining)
+    differences = _differences(a, b, mapping)
+    _past(deadline, "the comparison", "listing the differences")
+    if topo is not None:  # isomorphic graphs: no edit at all
+        sim, method = 1.0, "ged"
+    else:
+        remaining = similarity_budget
+        if deadline is not None:
+            remaining = max(0.01, min(similarity_budget, deadline - time.perf_counter()))
+        known = comp[True] if comp[True] is not None else comp[False]
+        sim, method = similarity(ta, tb, remaining, mapping=known)
     return {
         "composition": comp[True] is not None,
         "composition_unactuated": comp[False] is not None,
@@ -689,7 +888,7 @@ def compare(
         "geometry": geometry,
         "geometry_up_to_scale": scaled,
         "mapping": None if mapping is None else mapping.as_dict(),
-        "differences": _differences(a, b, mapping),
+        "differences": differences,
         "similarity": sim,
         "similarity_method": method,
     }

@@ -19,6 +19,7 @@ annotations.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, Literal
 
 import numpy as np
@@ -175,10 +176,16 @@ class Annotations:
         }
 
     def relation(self, a: str, b: str) -> str | None:
+        """The relation of the adjacent pair ``a``, ``b`` (either order), or None."""
+        return self._by_pair.get(frozenset((a, b)))
+
+    @cached_property
+    def _by_pair(self) -> dict[frozenset[str], str]:
+        """The relations by their pair of axes, built on the first lookup."""
+        out: dict[frozenset[str], str] = {}
         for r in self.relations:
-            if set(r.axes) == {a, b}:
-                return r.relation
-        return None
+            out.setdefault(frozenset(r.axes), r.relation)
+        return out
 
 
 def _pluckers(elements: list[AxisElement]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -340,6 +347,7 @@ def _annotate(design: Design) -> Annotations:
 
     if design.has_geometry:
         relations, sets = _derive(design, elements, pairs)
+        derived_sets = _DerivedSets(sets, relations)
         tol = design.tolerance()
         declared_pairs: set[frozenset[str]] = set()
         declared_sets: set[tuple[str, frozenset[str]]] = set()
@@ -376,7 +384,7 @@ def _annotate(design: Design) -> Annotations:
             if c.relation not in ("parallel", "concurrent"):
                 problems.append(_not_adjacent(field, c.relation, names))
                 continue
-            holding = _set_holds(c.relation, names, sets, relations)
+            holding = derived_sets.holding(c.relation, names)
             if holding is None:
                 problems.append(
                     Problem(
@@ -444,20 +452,36 @@ def _not_adjacent(field: str, relation: str, names: list[str]) -> Problem:
     )
 
 
-def _set_holds(
-    relation: str, names: list[str], sets: list[AxisSet], relations: list[PairRelation]
-) -> AxisSet | None:
-    """The derived set (or adjacent pair, as a set) that contains the declared axes."""
-    wanted = set(names)
-    for s in sets:
-        if s.relation == relation and wanted <= set(s.axes):
-            return s
-    if len(names) == 2:
-        ok = {
-            "parallel": {"parallel", "coaxial"},
-            "concurrent": {"intersecting", "perpendicular-intersecting"},
-        }[relation]
+#: the adjacent relations that make a pair of axes a parallel or a concurrent set
+_PAIRS_IN_SET = {
+    "parallel": frozenset({"parallel", "coaxial"}),
+    "concurrent": frozenset({"intersecting", "perpendicular-intersecting"}),
+}
+
+
+class _DerivedSets:
+    """The derived sets and adjacent relations, indexed by axis, to find the one that
+    holds a declared set without comparing it with every set."""
+
+    def __init__(self, sets: list[AxisSet], relations: list[PairRelation]) -> None:
+        self.sets = sets
+        self.by_axis: dict[tuple[str, str], list[int]] = {}
+        for k, s in enumerate(sets):
+            for name in s.axes:
+                self.by_axis.setdefault((s.relation, name), []).append(k)
+        self.pairs: dict[frozenset[str], PairRelation] = {}
         for r in relations:
-            if set(r.axes) == wanted and r.relation in ok:
+            self.pairs.setdefault(frozenset(r.axes), r)
+
+    def holding(self, relation: str, names: list[str]) -> AxisSet | None:
+        """The first derived set (or adjacent pair, as a set) containing the declared axes."""
+        wanted = set(names)
+        for k in self.by_axis.get((relation, names[0]), []) if names else range(len(self.sets)):
+            s = self.sets[k]
+            if s.relation == relation and wanted <= set(s.axes):
+                return s
+        if len(names) == 2:
+            r = self.pairs.get(frozenset(names))
+            if r is not None and r.relation in _PAIRS_IN_SET[relation]:
                 return AxisSet("parallel" if relation == "parallel" else "concurrent", r.axes)
-    return None
+        return None

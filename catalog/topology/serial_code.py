@@ -22,7 +22,7 @@ A chain with more supplementary sets than x3 and x4 hold is encoded with
 from __future__ import annotations
 
 import itertools
-import math
+import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from catalog.errors import CodeError
+from catalog.errors import CodeError, LimitExceededError, Problem, TimeBudgetExceededError
 from catalog.model import Design, JointType, parse_design
 from catalog.topology.constraints import Annotations, annotate
 from catalog.topology.graph import serial_chain
@@ -330,21 +330,70 @@ def _pair_options(a_revolute: bool, b_revolute: bool) -> list[tuple[int, int]]:
     return [(0, 0), (0, 1), (0, 2)]
 
 
-def _type_words(n: int, max_prismatic: int) -> list[int]:
-    return [x0 for x0 in range(1 << n) if n - bin(x0).count("1") <= max_prismatic]
+def _type_words(n: int, max_prismatic: int) -> Iterator[int]:
+    """The x0 words of ``n`` joints with at most ``max_prismatic`` P joints, ascending.
+
+    Built from the last joint's bit down (a 0 bit, P, before a 1 bit, R), so that no
+    word with too many P joints is ever looked at.
+    """
+
+    def words(bits: int, prismatic: int) -> Iterator[int]:
+        if bits == 0:
+            yield 0
+            return
+        top = 1 << (bits - 1)
+        if prismatic > 0:
+            yield from words(bits - 1, prismatic - 1)
+        for rest in words(bits - 1, prismatic):
+            yield top | rest
+
+    if max_prismatic >= 0:
+        yield from words(n, max_prismatic)
 
 
-def enumerate_codes(n: int, max_prismatic: int = 3) -> Iterator[SerialCode]:
+def check_size(n: int, max_prismatic: int = 3) -> None:
+    """Raise :class:`~catalog.errors.LimitExceededError` naming ``joints`` (``n``) when it
+    is not in ``1 .. MAX_CODE_JOINTS``, or ``max_prismatic`` when it is negative."""
+    problems: list[Problem] = []
+    if not 1 <= n <= MAX_CODE_JOINTS:
+        problems.append(Problem("joints", f"must be between 1 and {MAX_CODE_JOINTS}, got {n}"))
+    if max_prismatic < 0:
+        problems.append(Problem("max_prismatic", f"must be 0 or more, got {max_prismatic}"))
+    if problems:
+        listed = "; ".join(str(p) for p in problems)
+        raise LimitExceededError(f"unsupported serial code enumeration: {listed}", problems)
+
+
+#: codes listed between two readings of the clock by :func:`enumerate_codes`
+_CLOCK_EVERY = 1024
+
+
+def enumerate_codes(
+    n: int, max_prismatic: int = 3, *, time_budget: float | None = None
+) -> Iterator[SerialCode]:
     """Every meaningful code of ``n`` joints without supplementary sets (x3 = x4 = 0).
 
-    Order: x0 ascending, then the pairs from joint 2 outwards.
+    Order: x0 ascending, then the pairs from joint 2 outwards. The codes are produced
+    one by one (for many joints there are far too many to list: see
+    :func:`code_counts`). ``time_budget`` (seconds, counted from the first code asked
+    for) stops the listing with :class:`~catalog.errors.TimeBudgetExceededError`.
+    Raises :class:`~catalog.errors.LimitExceededError` for ``n`` out of
+    ``1 .. MAX_CODE_JOINTS`` (:func:`check_size`).
     """
-    if not 1 <= n <= MAX_CODE_JOINTS:
-        raise CodeError(f"n = {n} is out of range 1..{MAX_CODE_JOINTS}")
+    check_size(n, max_prismatic)
+    deadline = None if time_budget is None else time.perf_counter() + time_budget
+    listed = 0
     for x0 in _type_words(n, max_prismatic):
         rev = [bool(x0 >> k & 1) for k in range(n)]
         options = [_pair_options(rev[k - 1], rev[k]) for k in range(1, n)]
         for choice in itertools.product(*options):
+            checked = deadline is not None and listed % _CLOCK_EVERY == 0
+            if checked and time.perf_counter() > (deadline or 0.0):
+                raise TimeBudgetExceededError(
+                    f"the serial code enumeration ran past its time budget of "
+                    f"{time_budget:g} s after {listed} codes"
+                )
+            listed += 1
             x1 = sum(bit << k for k, (bit, _) in enumerate(choice))
             x2 = sum(o << (2 * k) for k, (_, o) in enumerate(choice))
             yield SerialCode(n, x0, x1, x2)
@@ -353,27 +402,41 @@ def enumerate_codes(n: int, max_prismatic: int = 3) -> Iterator[SerialCode]:
 def code_counts(n: int, max_prismatic: int = 3) -> dict[str, int]:
     """How many codes there are for ``n`` joints with at most ``max_prismatic`` P joints.
 
-    ``x0_values``, ``x1_values`` = 2^(n-1), ``x2_values`` = 3^(n-1), their
-    product ``raw``, and ``distinct``: the meaningful codes (no intersection bit
-    next to a P joint, no two consecutive parallel P joints), counted as the
-    product over adjacent pairs of the situations each pair can take.
+    ``x0_values`` (the joint-type words: sum of C(n, k) for k <= ``max_prismatic``),
+    ``x1_values`` = 2^(n-1), ``x2_values`` = 3^(n-1), their product ``raw``, and
+    ``distinct``: the meaningful codes (no intersection bit next to a P joint, no two
+    consecutive parallel P joints), the sum over the words of the product over
+    adjacent pairs of the situations each pair can take (6 for R-R, 3 for R-P and
+    P-R, 2 for P-P). Both sums are counted joint by joint over (P joints so far,
+    type of the last joint), without listing the words: O(n × max_prismatic).
+    Raises :class:`~catalog.errors.LimitExceededError` as :func:`check_size`.
     """
-    if not 1 <= n <= MAX_CODE_JOINTS:
-        raise CodeError(f"n = {n} is out of range 1..{MAX_CODE_JOINTS}")
-    words = _type_words(n, max_prismatic)
-    distinct = 0
-    for x0 in words:
-        rev = [bool(x0 >> k & 1) for k in range(n)]
-        distinct += math.prod(len(_pair_options(rev[k - 1], rev[k])) for k in range(1, n))
+    check_size(n, max_prismatic)
+    # ways[(p, last R)] = (words, codes) of the joints so far with p P joints
+    ways: dict[tuple[int, bool], tuple[int, int]] = {(0, True): (1, 1)}
+    if max_prismatic >= 1:
+        ways[(1, False)] = (1, 1)
+    for _ in range(1, n):
+        step: dict[tuple[int, bool], tuple[int, int]] = {}
+        for (p, last), (words, codes) in ways.items():
+            for revolute in (True, False):
+                q = p + (0 if revolute else 1)
+                if q > max_prismatic:
+                    continue
+                pair = len(_pair_options(last, revolute))
+                before = step.get((q, revolute), (0, 0))
+                step[(q, revolute)] = (before[0] + words, before[1] + codes * pair)
+        ways = step
+    x0_values = sum(words for words, _ in ways.values())
     x1_values = 1 << (n - 1)
     x2_values = 3 ** (n - 1)
     return {
         "joints": n,
-        "x0_values": len(words),
+        "x0_values": x0_values,
         "x1_values": x1_values,
         "x2_values": x2_values,
-        "raw": len(words) * x1_values * x2_values,
-        "distinct": distinct,
+        "raw": x0_values * x1_values * x2_values,
+        "distinct": sum(codes for _, codes in ways.values()),
     }
 
 
