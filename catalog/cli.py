@@ -143,19 +143,9 @@ def _missing_sqlite_file(url: str) -> str | None:
 
 def _require_migrated(engine: Any, url: str) -> None:
     """Refuse a database that does not exist or is not at the newest revision."""
-    from catalog.store import current_revision, head_revision
+    from catalog.store.database import require_migrated
 
-    if _missing_sqlite_file(url) is not None:
-        message = f"no catalogue at {_safe_url(url)}: run `manipcat db upgrade` or `manipcat seed`"
-        raise DatabaseError(message, [Problem("database_url", "no such database file")])
-    current, head = current_revision(engine), head_revision()
-    if current != head:
-        at = f"at revision {current}" if current else "not migrated"
-        raise DatabaseError(
-            f"the catalogue at {_safe_url(url)} is {at}, the migrations are at {head}: "
-            "run `manipcat db upgrade`",
-            [Problem("database_url", f"the database is {at}, not at {head}")],
-        )
+    require_migrated(engine)
 
 
 @contextmanager
@@ -166,7 +156,7 @@ def _catalogue(database_url: str | None, *, migrate: bool = False) -> Iterator[R
     from catalog.store import Repository, make_engine, upgrade
 
     settings = _settings(database_url=database_url)
-    engine = make_engine(settings.database_url)
+    engine = make_engine(settings.database_url, busy_timeout=settings.busy_timeout)
     try:
         if migrate:
             upgrade(engine)
@@ -316,9 +306,32 @@ def analyze(
         raise typer.Exit(2)
 
 
+#: seconds an enumeration may take unless ``--budget`` gives another figure
+ENUMERATION_BUDGET = 60.0
+
+Budget = Annotated[
+    float,
+    typer.Option(
+        "--budget",
+        min=0.0,
+        help="Seconds the enumeration may take; past them it stops with an error (exit status 2).",
+    ),
+]
+
+
+def _over_budget(exc: ManipcatError, budget: float) -> ManipcatError:
+    """A time-budget error of an enumeration, told in the command's terms."""
+    from catalog.errors import TimeBudgetExceededError
+
+    message = f"{exc} (--budget {budget:g} s: give more seconds, or ask for less)"
+    return TimeBudgetExceededError(message, [Problem("budget", f"{budget:g} s was not enough")])
+
+
 @enumerate_app.command("serial")
 def enumerate_serial(
-    joints: Annotated[int, typer.Option("--joints", "-n", min=1, max=30, help="Number of joints.")],
+    joints: Annotated[
+        int, typer.Option("--joints", "-n", help="Number of joints, 1 to 30.", show_default=False)
+    ],
     count: Annotated[bool, typer.Option("--count", help="Print the counts only.")] = False,
     max_prismatic: Annotated[
         int, typer.Option("--max-prismatic", min=0, help="At most this many P joints.")
@@ -326,12 +339,21 @@ def enumerate_serial(
     limit: Annotated[
         int | None, typer.Option("--limit", min=0, help="Print at most this many codes.")
     ] = None,
+    budget: Budget = ENUMERATION_BUDGET,
     as_json: JsonFlag = False,
 ) -> None:
-    """Serial R/P topologies without supplementary sets (paper section 3)."""
-    from catalog.topology.serial_code import code_counts, enumerate_codes
+    """Serial R/P topologies without supplementary sets (paper section 3).
+
+    With --count the counts are computed without listing the codes, at
+    once for any number of joints up to 30. A listing stops after --limit
+    codes, or with an error (exit status 2) once the seconds of --budget
+    have passed.
+    """
+    from catalog.errors import TimeBudgetExceededError
+    from catalog.topology.serial_code import check_size, code_counts, enumerate_codes
 
     try:
+        check_size(joints, max_prismatic)
         if count:
             counts = code_counts(joints, max_prismatic)
             if as_json:
@@ -340,16 +362,20 @@ def enumerate_serial(
                 for key, value in counts.items():
                     typer.echo(f"{key:10s} {value}")
             return
-        for k, code in enumerate(enumerate_codes(joints, max_prismatic)):
-            if limit is not None and k >= limit:
-                break
-            if as_json:
-                _emit({**code.as_dict(), "types": code.types()})
-            else:
-                typer.echo(
-                    f"{code.types()}  ({code.n}, {code.x0}, {code.x1}, {code.x2}, 0, 0)  "
-                    + " ".join(code.situation(i) for i in range(2, code.n + 1))
-                )
+        codes = enumerate_codes(joints, max_prismatic, time_budget=budget)
+        try:
+            for k, code in enumerate(codes):
+                if limit is not None and k >= limit:
+                    break
+                if as_json:
+                    _emit({**code.as_dict(), "types": code.types()})
+                else:
+                    typer.echo(
+                        f"{code.types()}  ({code.n}, {code.x0}, {code.x1}, {code.x2}, 0, 0)  "
+                        + " ".join(code.situation(i) for i in range(2, code.n + 1))
+                    )
+        except TimeBudgetExceededError as exc:
+            raise _over_budget(exc, budget) from None
     except ManipcatError as exc:
         _fail(exc, as_json)
         raise typer.Exit(2) from None
@@ -360,9 +386,16 @@ def enumerate_chains_command(
     links: Annotated[int, typer.Option("--links", "-n", help="Number of links.")],
     dof: Annotated[int, typer.Option("--dof", "-f", help="Planar mobility F.")] = 1,
     count: Annotated[bool, typer.Option("--count", help="Print the count only.")] = False,
-    time_budget: Annotated[
-        float | None, typer.Option("--time-budget", help="Seconds for the enumeration.")
-    ] = None,
+    budget: Annotated[
+        float,
+        typer.Option(
+            "--budget",
+            "--time-budget",
+            min=0.0,
+            help="Seconds the enumeration may take; past them it stops with an error "
+            "(exit status 2). 14 links take about two minutes.",
+        ),
+    ] = ENUMERATION_BUDGET,
     as_json: JsonFlag = False,
 ) -> None:
     """Planar simple-jointed kinematic chains without rigid sub-chains, one per class.
@@ -371,9 +404,13 @@ def enumerate_chains_command(
     link assortment (``degrees``: how many links have each number of joints).
     """
     from catalog.enumerate import degree_counts, enumerate_chains
+    from catalog.errors import TimeBudgetExceededError
 
     try:
-        chains = enumerate_chains(links, dof, time_budget=time_budget)
+        try:
+            chains = enumerate_chains(links, dof, time_budget=budget)
+        except TimeBudgetExceededError as exc:
+            raise _over_budget(exc, budget) from None
     except ManipcatError as exc:
         _fail(exc, as_json)
         raise typer.Exit(2) from None
@@ -576,7 +613,7 @@ def db_upgrade(database_url: DatabaseUrl = None, as_json: JsonFlag = False) -> N
 
     with _failing(as_json):
         settings = _settings(database_url=database_url)
-        engine = make_engine(settings.database_url)
+        engine = make_engine(settings.database_url, busy_timeout=settings.busy_timeout)
         try:
             upgrade(engine)
             revision = current_revision(engine)
@@ -599,7 +636,7 @@ def db_check(database_url: DatabaseUrl = None, as_json: JsonFlag = False) -> Non
         if missing is not None:
             differences = [f"the database file {missing} does not exist"]
         else:
-            engine = make_engine(settings.database_url)
+            engine = make_engine(settings.database_url, busy_timeout=settings.busy_timeout)
             try:
                 differences = check(engine)
             finally:
@@ -781,7 +818,7 @@ def import_designs(
         # per item, an unreadable input (a file, a record) is an error of the report
         # and reading goes on; all or nothing, it ends the import, which stores nothing
         on_error = unreadable if mode == "per-item" else None
-        items = iter_paths(files, cast("Any", fmt), on_error=on_error)
+        items = iter_paths(files, cast("Any", fmt), on_error=on_error, limits=_settings().limits)
         with (
             _catalogue(database_url, migrate=True) as repo,
             _Progress(not as_json, "import") as bar,
@@ -844,9 +881,11 @@ def report(
     """The classification report of the catalogue, or of the designs matching the filters.
 
     With -o the report goes to the file (and --json prints what was written);
-    else to stdout.
+    else to stdout. The designs are read page by page and the report written as it
+    is produced; an error (a design that cannot be read, the database) comes before
+    anything is written.
     """
-    from catalog.classify import report as classification_report
+    from catalog.classify import iter_report
 
     if fmt not in REPORT_FORMATS:
         raise typer.BadParameter(
@@ -864,29 +903,46 @@ def report(
         "has_geometry": has_geometry,
         "text": text,
     }
+    read = 0
     with _failing(as_json), _catalogue(database_url) as repo:
-        items: list[tuple[str, Design, dict[str, Any]]] = []
-        cursor: str | None = None
-        while True:
-            rows, cursor = repo.list(**filters, cursor=cursor, limit=500)
-            items.extend((row.id, row.design(), row.analysis) for row in rows)
-            if cursor is None:
-                break
-        content = classification_report(items, cast("Any", fmt), title=title)
+
+        def records() -> Iterator[Any]:
+            nonlocal read
+            cursor: str | None = None
+            while True:
+                rows, cursor = repo.list(**filters, cursor=cursor, limit=500)
+                read += len(rows)
+                yield from rows
+                if cursor is None:
+                    return
+
+        pieces = iter_report(records(), cast("Any", fmt), title=title)
+        first = next(pieces)  # every design read and every error raised: nothing written yet
         if output is not None:
             try:
-                output.write_text(content, encoding="utf-8", newline="")
+                with output.open("w", encoding="utf-8", newline="") as handle:
+                    handle.write(first)
+                    for piece in pieces:
+                        handle.write(piece)
             except OSError as exc:
                 raise InputFormatError(
                     f"{output}: cannot write: {exc.strerror}",
                     [Problem(str(output), f"cannot write: {exc.strerror}")],
                 ) from None
+        else:
+            last = first
+            sys.stdout.write(first)
+            for piece in pieces:
+                sys.stdout.write(piece)
+                last = piece or last
+            if not last.endswith("\n"):
+                sys.stdout.write("\n")
     if output is None:
-        sys.stdout.write(content if content.endswith("\n") else content + "\n")
-    elif as_json:
-        _emit({"output": str(output), "format": fmt, "designs": len(items)})
+        return
+    if as_json:
+        _emit({"output": str(output), "format": fmt, "designs": read})
     else:
-        typer.echo(f"wrote the {fmt} report of {len(items)} designs to {output}")
+        typer.echo(f"wrote the {fmt} report of {read} designs to {output}")
 
 
 @app.command()

@@ -12,10 +12,18 @@ options and open the same database. Nothing is read at import time: call
 | ``MANIPCAT_MAX_BODY_BYTES`` | largest request body | 10 MiB |
 | ``MANIPCAT_MAX_IMPORT_BYTES`` | largest bulk-import body | 200 MiB |
 | ``MANIPCAT_MAX_JOINTS`` / ``MANIPCAT_MAX_LINKS`` | per design | 256 / 256 |
+| ``MANIPCAT_MAX_DOCUMENT_BYTES`` | one document as compact JSON, aliases expanded | 1 MiB |
+| ``MANIPCAT_MAX_DEPTH`` | nesting of mappings and lists in a document | 64 |
+| ``MANIPCAT_MAX_ALIASES`` | YAML alias uses in one document | 100 |
+| ``MANIPCAT_MAX_MAGNITUDE`` | largest absolute coordinate or other number of the geometry | 1e9 |
+| ``MANIPCAT_BUSY_TIMEOUT`` | seconds a write waits for the database's write lock | 30 |
 | ``MANIPCAT_SEARCH_TIME_BUDGET`` | seconds for an isomorphism search or comparison | 5 |
 | ``MANIPCAT_ANALYSIS_TIME_BUDGET`` | seconds for one design's mobility analysis | 10 |
 | ``MANIPCAT_FINITE_CHECK`` | run the finite-mobility check when storing designs | true |
 | ``MANIPCAT_SEED_ON_START`` | fill a new, empty database from seeds/ on start | true |
+| ``MANIPCAT_WORKERS`` | threads that parse, validate and analyse request bodies | 4 |
+| ``MANIPCAT_JOB_WORKERS`` / ``MANIPCAT_JOB_QUEUE`` | import jobs run at once / waiting | 2 / 16 |
+| ``MANIPCAT_REPORT_MAX_DESIGNS`` | designs in one classification report | 20 000 |
 """
 
 from __future__ import annotations
@@ -39,14 +47,30 @@ class Settings(BaseSettings):
     max_import_bytes: int = Field(default=200 * 1024 * 1024, ge=1024)
     max_joints: int = Field(default=256, ge=1, le=10_000)
     max_links: int = Field(default=256, ge=2, le=10_000)
+    max_document_bytes: int = Field(default=1024 * 1024, ge=1024)
+    max_depth: int = Field(default=64, ge=8, le=200)
+    max_aliases: int = Field(default=100, ge=0)
+    max_magnitude: float = Field(default=1e9, gt=0, le=1e15)
+    busy_timeout: float = Field(default=30.0, gt=0)
     search_time_budget: float = Field(default=5.0, gt=0)
     analysis_time_budget: float = Field(default=10.0, gt=0)
     finite_check: bool = True
     seed_on_start: bool = True
+    workers: int = Field(default=4, ge=1, le=64)
+    job_workers: int = Field(default=2, ge=1, le=64)
+    job_queue: int = Field(default=16, ge=0, le=10_000)
+    report_max_designs: int = Field(default=20_000, ge=1)
 
     @property
     def limits(self) -> Limits:
-        return Limits(max_joints=self.max_joints, max_links=self.max_links)
+        return Limits(
+            max_joints=self.max_joints,
+            max_links=self.max_links,
+            max_document_bytes=self.max_document_bytes,
+            max_depth=self.max_depth,
+            max_aliases=self.max_aliases,
+            max_magnitude=self.max_magnitude,
+        )
 
     @property
     def mobility_options(self) -> MobilityOptions:

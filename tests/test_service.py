@@ -129,7 +129,7 @@ def test_list_filters_and_cursor_pages(api: httpx.Client):
         if cursor is None:
             break
     assert len(seen) == len(set(seen)) == api.get("/health").json()["designs"]
-    problem(api.get("/designs", params={"limit": 0}), 422)
+    problem(api.get("/designs", params={"limit": 0}), 400)
     problem(api.get("/designs", params={"cursor": "garbage"}), 400)
 
 

@@ -1,0 +1,1 @@
+"""The service's routes, one router per part of the API."""

@@ -1,0 +1,215 @@
+"""Stored designs: create, list, read, delete, diagram, bulk import and its jobs."""
+
+from __future__ import annotations
+
+import tempfile
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Path, Query, Request
+from fastapi.responses import JSONResponse, Response
+
+from catalog.diagram import composition_svg
+from catalog.io.bulk import iter_stream, sniff
+from catalog.store.repository import Dedup, ImportMode
+from service import schemas
+from service.bodies import media_type
+from service.deps import Config, Filters, Repo, Text, Write, run_cpu
+from service.problems import ServiceError
+from service.routers.queries import document_reader
+
+router = APIRouter(tags=["designs"])
+
+DesignId = Annotated[Text, Path(max_length=64, description="a stored design's id")]
+JobId = Annotated[Text, Path(max_length=64, description="a job's id")]
+IMPORT_TYPES = (
+    "application/json",
+    "application/x-ndjson",
+    "application/jsonl",
+    "application/yaml",
+    "application/x-yaml",
+    "text/yaml",
+    "text/x-yaml",
+    "text/plain",
+    "",
+)
+
+
+@router.post(
+    "/designs",
+    status_code=201,
+    dependencies=[Write],
+    response_model=schemas.CreatedDesign,
+    responses={
+        200: {"model": schemas.CreatedDesign, "description": "already stored (deduplicated)"},
+        **schemas.problem_responses(400, 401, 403, 413, 415, 422, 503),
+    },
+    openapi_extra=schemas.document_body("a design document (JSON or YAML)"),
+)
+async def create_design(
+    request: Request, repo: Repo, cfg: Config, dedup: Dedup = "exact"
+) -> JSONResponse:
+    """Store a design document (JSON or YAML). With ``dedup`` (default ``exact``)
+    a design already stored is not stored again: the answer names it."""
+    document = await document_reader(request, cfg)
+
+    def store() -> dict[str, Any]:
+        data = document()
+        added = repo.add(data, source="api", dedup=dedup)
+        record = repo.get(added.id)
+        return {
+            **record.as_dict(),
+            "created": added.duplicate_of is None,
+            "duplicate_of": added.duplicate_of,
+        }
+
+    out = await run_cpu(request, store)
+    return JSONResponse(out, status_code=201 if out["created"] else 200)
+
+
+@router.get(
+    "/designs",
+    response_model=schemas.DesignPage,
+    responses=schemas.problem_responses(400),
+)
+def list_designs(
+    repo: Repo,
+    filters: Filters,
+    cursor: Annotated[Text | None, Query(max_length=200)] = None,
+    limit: Annotated[int, Query(ge=1, le=1000)] = 50,
+) -> dict[str, Any]:
+    """Designs matching every filter given, a page at a time (``next_cursor``)."""
+    rows, next_cursor = repo.list(**filters, cursor=cursor, limit=limit)
+    return {"items": [summary(r) for r in rows], "next_cursor": next_cursor}
+
+
+def summary(record: Any) -> dict[str, Any]:
+    return {
+        "id": record.id,
+        "name": record.name,
+        "notation": record.notation,
+        "architecture": record.architecture,
+        "legs": record.legs,
+        "dof": record.dof,
+        "dom": record.dom,
+        "motion": record.motion,
+        "overconstrained": record.overconstrained,
+        "has_geometry": record.has_geometry,
+        "created_at": record.created_at.isoformat(),
+    }
+
+
+@router.get(
+    "/designs/{design_id}",
+    response_model=schemas.StoredDesign,
+    responses=schemas.problem_responses(400, 404),
+)
+def get_design(design_id: DesignId, repo: Repo) -> dict[str, Any]:
+    """A stored design: the document as given, its keys, analysis and classes."""
+    return repo.get(design_id).as_dict()
+
+
+@router.delete(
+    "/designs/{design_id}",
+    status_code=204,
+    dependencies=[Write],
+    response_class=Response,
+    responses=schemas.problem_responses(400, 401, 403, 404),
+)
+def delete_design(design_id: DesignId, repo: Repo) -> Response:
+    """Delete a stored design."""
+    repo.delete(design_id)
+    return Response(status_code=204)
+
+
+@router.get(
+    "/designs/{design_id}/diagram.svg",
+    response_class=Response,
+    responses={
+        200: {"content": {"image/svg+xml": {"schema": {"type": "string"}}}},
+        **schemas.problem_responses(400, 404),
+    },
+)
+async def diagram(request: Request, design_id: DesignId, repo: Repo) -> Response:
+    """The composition diagram (paper Fig. 4-8 style) as SVG."""
+    svg = await run_cpu(request, lambda: composition_svg(repo.get(design_id).design()))
+    return Response(svg, media_type="image/svg+xml")
+
+
+@router.post(
+    "/designs/import",
+    dependencies=[Write],
+    response_model=schemas.ImportReport,
+    responses={
+        202: {"model": schemas.JobAccepted, "description": "accepted as a job"},
+        **schemas.problem_responses(400, 401, 403, 413, 415, 503),
+    },
+    openapi_extra=schemas.IMPORT_BODY,
+)
+async def import_designs(
+    request: Request,
+    repo: Repo,
+    cfg: Config,
+    mode: ImportMode = "all-or-nothing",
+    dedup: Dedup = "exact",
+    background: Annotated[bool, Query(alias="async")] = False,
+) -> JSONResponse:
+    """Bulk import of a JSON array, JSON Lines (``application/x-ndjson``) or
+    multi-document YAML. With ``async=true`` it runs as a job (``GET /jobs/{id}``)."""
+    kind = media_type(request)
+    if kind not in IMPORT_TYPES:
+        raise ServiceError(
+            "unsupported-media-type",
+            415,
+            f"the body's media type {kind!r} is not an import format "
+            "(give application/json, application/x-ndjson or application/yaml)",
+            "content-type",
+        )
+    spool = tempfile.SpooledTemporaryFile(max_size=8 * 1024 * 1024)  # noqa: SIM115
+    try:
+        size = 0
+        async for chunk in request.stream():
+            size += len(chunk)
+            if size > cfg.max_import_bytes:
+                raise ServiceError(
+                    "limit-exceeded",
+                    413,
+                    f"the body is larger than {cfg.max_import_bytes} bytes",
+                    "body",
+                )
+            spool.write(chunk)
+        spool.seek(0)
+        fmt = sniff(request.headers.get("content-type"), spool.read(512))
+        spool.seek(0)
+    except BaseException:
+        spool.close()
+        raise
+
+    def run(job_id: str | None) -> dict[str, Any]:
+        try:
+            items = iter_stream(spool, fmt, "body", limits=cfg.limits)
+            return repo.import_items(
+                items, mode=mode, dedup=dedup, source="api", job_id=job_id
+            ).as_dict()
+        finally:
+            spool.close()
+
+    if background:
+        runner = request.app.state.jobs
+        job = repo.create_job("import")
+        try:
+            runner.submit(job, lambda: run(job))
+        except BaseException:
+            spool.close()
+            raise
+        return JSONResponse({"job": job, "url": f"/jobs/{job}"}, status_code=202)
+    return JSONResponse(await run_cpu(request, run, None))
+
+
+@router.get(
+    "/jobs/{job_id}",
+    response_model=schemas.Job,
+    responses=schemas.problem_responses(400, 404),
+)
+def get_job(job_id: JobId, repo: Repo) -> dict[str, Any]:
+    """A bulk-import job: its status, counts and report."""
+    return repo.get_job(job_id).as_dict()

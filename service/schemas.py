@@ -1,0 +1,326 @@
+"""The service's request and response schemas, as the OpenAPI document declares them.
+
+Responses are pydantic models, so the spec says what each route returns and
+FastAPI checks it. Analysis results keep the open form of
+:func:`catalog.analysis.analyze` (named keys plus whatever a design adds, such as
+``serial_code`` or ``characteristic``). Request bodies are read by the routes
+themselves (JSON or YAML, within the configured limits), so their schemas are
+declared here and attached with ``openapi_extra``: the design document's schema
+is the validation schema of :class:`catalog.model.Document`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any, Literal, TypeVar
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from catalog.errors import InputFormatError
+from catalog.model import Document
+from catalog.model import _problems_from_pydantic as problems_from_pydantic
+
+Query = TypeVar("Query", bound=BaseModel)
+
+# --- problems ---------------------------------------------------------------------
+
+
+class FieldProblem(BaseModel):
+    """One failing field: its dotted path (empty for the request as a whole)."""
+
+    field: str
+    message: str
+
+
+class ProblemDetails(BaseModel):
+    """An ``application/problem+json`` error (RFC 9457)."""
+
+    type: str = Field(description="``/problems/<kind>``")
+    title: str
+    status: int
+    detail: str
+    errors: list[FieldProblem] = []
+    request_id: str | None = Field(None, description="the request's id, as in the logs")
+    report: dict[str, Any] | None = Field(
+        None, description="what a failed import committed before it stopped"
+    )
+
+
+PROBLEM = "application/problem+json"
+
+
+def problem_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
+    """OpenAPI ``responses`` entries for the error replies ``statuses``."""
+    described = {
+        400: "the request is malformed (a parameter or the body names the field)",
+        401: "a valid X-API-Key is required",
+        403: "the catalogue is read-only",
+        404: "no such design or job",
+        405: "method not allowed (see Allow)",
+        409: "conflict",
+        413: "the body or a design is larger than a configured limit",
+        415: "the body's media type is not accepted",
+        422: "the document is invalid (every failing field named)",
+        500: "an unexpected error (logged with the request id)",
+        503: "over the time budget, or the job queue is full",
+    }
+    return {
+        status: {
+            "description": described[status],
+            "content": {PROBLEM: {"schema": {"$ref": "#/components/schemas/ProblemDetails"}}},
+        }
+        for status in statuses
+    }
+
+
+# --- request bodies -------------------------------------------------------------------
+
+
+def document_schema() -> dict[str, Any]:
+    """The JSON schema of a design document, with ``$defs`` for its parts."""
+    return Document.model_json_schema(
+        mode="validation", ref_template="#/components/schemas/{model}"
+    )
+
+
+def document_body(description: str) -> dict[str, Any]:
+    """``requestBody`` for a route that takes one design document (JSON or YAML)."""
+    return {
+        "requestBody": {
+            "required": True,
+            "description": description,
+            "content": {
+                "application/json": {"schema": {"$ref": "#/components/schemas/DesignDocument"}},
+                "application/yaml": {"schema": {"type": "string"}},
+            },
+        }
+    }
+
+
+def json_body(schema_ref: str, description: str) -> dict[str, Any]:
+    return {
+        "requestBody": {
+            "required": True,
+            "description": description,
+            "content": {"application/json": {"schema": {"$ref": schema_ref}}},
+        }
+    }
+
+
+IMPORT_BODY: dict[str, Any] = {
+    "requestBody": {
+        "required": True,
+        "description": "designs as a JSON array, JSON Lines or multi-document YAML",
+        "content": {
+            "application/json": {
+                "schema": {
+                    "type": "array",
+                    "items": {"$ref": "#/components/schemas/DesignDocument"},
+                }
+            },
+            "application/x-ndjson": {"schema": {"type": "string"}},
+            "application/yaml": {"schema": {"type": "string"}},
+        },
+    }
+}
+
+
+class IsomorphismQuery(BaseModel):
+    """A query: a document or a stored design's id, and the level."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    design: dict[str, Any] | None = Field(None, description="a design document")
+    design_id: str | None = Field(None, description="a stored design's id")
+    level: Literal["composition", "topology"] = "topology"
+    ignore_actuation: bool = False
+
+
+def parse_query(model: type[Query], data: Mapping[str, Any]) -> Query:
+    """A query body as ``model``; refused naming each failing member."""
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        problems = problems_from_pydantic(exc)
+        listed = "; ".join(str(p) for p in problems)
+        raise InputFormatError(f"invalid query: {listed}", problems) from None
+
+
+class CompareQuery(BaseModel):
+    """Two designs, each a document or a stored design's id."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    a: dict[str, Any] | str
+    b: dict[str, Any] | str
+
+
+# --- responses --------------------------------------------------------------------------
+
+
+class DesignSummary(BaseModel):
+    """A design in a list."""
+
+    id: str
+    name: str
+    notation: str | None
+    architecture: str
+    legs: int
+    dof: int | None
+    dom: int | None
+    motion: str | None
+    overconstrained: bool | None
+    has_geometry: bool
+    created_at: str
+
+
+class DesignPage(BaseModel):
+    items: list[DesignSummary]
+    next_cursor: str | None = Field(description="give it as ``cursor`` for the next page")
+
+
+class Analysis(BaseModel):
+    """What ``manipcat analyze`` says of a design (null mobility without geometry)."""
+
+    model_config = ConfigDict(extra="allow")
+
+    name: str
+    content_hash: str
+    notation: str | None
+    architecture: str
+    composition: dict[str, Any]
+    geometry: bool
+    relations: list[dict[str, Any]]
+    sets: list[dict[str, Any]]
+    metric: list[dict[str, Any]]
+    constraints_source: str
+    motion_space: str
+    grubler: int
+    grubler_reduced: dict[str, Any] | None
+    dof: int | None
+    dof_instantaneous: int | None
+    singular: bool | None
+    dom: int | None
+    motion: str | None
+    motion_qualifier: dict[str, Any] | None
+    overconstraint: int | None
+    idle: int | None
+    locked: list[str] | None
+    actuation: dict[str, Any] | None
+
+
+class DesignKeys(BaseModel):
+    composition: str
+    composition_unactuated: str
+    topology: str
+    algorithm: str
+
+
+class StoredDesign(BaseModel):
+    """A stored design: the document as given, its keys, analysis and classes."""
+
+    id: str
+    name: str
+    document: dict[str, Any]
+    content_hash: str
+    keys: DesignKeys
+    analysis: Analysis
+    classification: dict[str, Any] | None
+    architecture: str
+    notation: str | None
+    legs: int
+    dof: int | None
+    dom: int | None
+    motion: str | None
+    overconstrained: bool | None
+    has_geometry: bool
+    source: str | None
+    created_at: str
+
+
+class CreatedDesign(StoredDesign):
+    created: bool = Field(description="false when deduplication found it stored")
+    duplicate_of: str | None
+
+
+class ImportReport(BaseModel):
+    """The outcome of a bulk import."""
+
+    mode: str
+    dedup: str
+    committed: bool
+    total: int
+    stored: int
+    duplicates: int
+    failed: int
+    stored_items: list[dict[str, Any]]
+    duplicate_items: list[dict[str, Any]]
+    errors: list[dict[str, Any]]
+
+
+class JobAccepted(BaseModel):
+    job: str
+    url: str
+
+
+class Job(BaseModel):
+    """A bulk-import job: its status, counts and report."""
+
+    id: str
+    kind: str
+    status: str
+    total: int | None
+    done: int
+    stored: int
+    duplicates: int
+    failed: int
+    report: dict[str, Any] | None
+    created_at: str
+    finished_at: str | None
+
+
+class NamedDesign(BaseModel):
+    id: str | None
+    name: str
+
+
+class IsomorphismResult(BaseModel):
+    id: str
+    name: str
+    mapping: dict[str, Any]
+
+
+class IsomorphismAnswer(BaseModel):
+    level: str
+    ignore_actuation: bool
+    results: list[IsomorphismResult]
+
+
+class Comparison(BaseModel):
+    """Levels that are equal, the mapping, the differences and the similarity."""
+
+    model_config = ConfigDict(extra="allow")
+
+    composition: bool
+    topology: bool
+    geometry: bool | None
+    mapping: dict[str, Any] | None
+    differences: list[Any]
+    similarity: float
+    a: NamedDesign
+    b: NamedDesign
+
+
+class ClassTree(BaseModel):
+    total: int
+    classes: dict[str, dict[str, Any]]
+
+
+class Health(BaseModel):
+    status: Literal["ok"]
+    version: str
+    database: str
+    revision: str | None
+    designs: int
+    read_only: bool
+    api_key_required: bool
