@@ -10,6 +10,7 @@ Processes are real: ``manipcat import`` runs in subprocesses, and crashes are
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -490,6 +491,97 @@ def test_a_killed_cli_import_loses_nothing_committed(url: str, tmp_path: Path, m
     again = subprocess.run(args, capture_output=True, text=True, env=ENV, timeout=600)
     assert again.returncode == 0, again.stderr
     report = json.loads(again.stdout)
+    assert (report["stored"], report["duplicates"]) == (total - rows, rows)
+    assert stored_rows(url) == (total, total)
+
+
+def free_port() -> int:
+    import socket
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port: int = probe.getsockname()[1]
+        return port
+
+
+def start_server(url: str) -> tuple[subprocess.Popen[bytes], str]:
+    """``manipcat serve`` on ``url`` in a process of its own; its base URL once it answers."""
+    import httpx
+
+    port = free_port()
+    env = {**ENV, "MANIPCAT_SEED_ON_START": "false"}
+    process = subprocess.Popen(
+        cli("serve", "--port", str(port), "--database-url", url),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env=env,
+    )
+    base = f"http://127.0.0.1:{port}"
+
+    def answers() -> bool:
+        if process.poll() is not None:
+            pytest.fail("the server stopped on start")
+        try:
+            return httpx.get(f"{base}/health", timeout=2).status_code == 200
+        except httpx.HTTPError:
+            return False
+
+    wait_for(answers, "the server to start")
+    return process, base
+
+
+@pytest.mark.slow
+def test_a_server_killed_mid_import_loses_nothing_committed(url: str, tmp_path: Path) -> None:
+    """The server killed with SIGKILL while a per-item import writes: the catalogue is
+    intact and holds whole batches; the same import again reaches every design once."""
+    import httpx
+
+    total = 1000
+    body = write_jsonl(tmp_path / "designs.jsonl", 8, total).read_bytes()
+    headers = {"content-type": "application/x-ndjson"}
+    params = {"mode": "per-item"}
+    process, base = start_server(url)
+    probe = Probe(url)
+    try:
+
+        def post() -> None:
+            with contextlib.suppress(httpx.HTTPError):  # the server is killed under it
+                httpx.post(
+                    f"{base}/designs/import",
+                    content=body,
+                    headers=headers,
+                    params=params,
+                    timeout=600,
+                )
+
+        poster = threading.Thread(target=post)
+        poster.start()
+        wait_for(lambda: probe.rows() >= 200, "the first batches to be committed")
+        still_running = poster.is_alive()
+        process.send_signal(signal.SIGKILL)
+        process.wait()
+        poster.join(60)
+    finally:
+        process.kill()
+        process.wait()
+        probe.close()
+    assert still_running, "the import finished before the server could be killed"
+    assert integrity(url) == "ok"
+    rows, distinct = stored_rows(url)
+    assert rows == distinct
+    assert 200 <= rows < total
+    assert rows % 100 == 0  # whole batches, never part of one
+
+    process, base = start_server(url)
+    try:
+        again = httpx.post(
+            f"{base}/designs/import", content=body, headers=headers, params=params, timeout=600
+        )
+    finally:
+        process.kill()
+        process.wait()
+    assert again.status_code == 200, again.text[:300]
+    report = again.json()
     assert (report["stored"], report["duplicates"]) == (total - rows, rows)
     assert stored_rows(url) == (total, total)
 

@@ -470,3 +470,51 @@ def test_a_report_past_its_limit_is_413_naming_it_and_a_filtered_one_streams(dat
         rows = text.strip().splitlines()
         assert rows[0].startswith("id,name,architecture")
         assert 1 <= len(rows) - 1 <= 5
+
+
+# --- concurrent writers and the key ----------------------------------------------------
+
+
+def test_eight_concurrent_http_imports_lose_nothing_and_report_everything(
+    new_database: DatabaseFactory,
+):
+    cfg = Settings(database_url=new_database(), finite_check=False, seed_on_start=False)
+    with serving(cfg) as url, httpx.Client(base_url=url, timeout=120) as http:
+        reports: list[dict[str, Any]] = []
+
+        def writer(k: int) -> None:
+            docs = [arm(f"writer {k} arm {j}") for j in range(60)]
+            with httpx.Client(base_url=url, timeout=120) as own:
+                answer = own.post("/designs/import", json=docs, params={"mode": "per-item"})
+            assert answer.status_code == 200, answer.text[:300]
+            reports.append(answer.json())
+
+        threads = [threading.Thread(target=writer, args=(k,)) for k in range(8)]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join(120)
+        assert len(reports) == 8
+        assert sum(r["stored"] for r in reports) == 8 * 60
+        assert all(r["committed"] and r["failed"] == 0 for r in reports)
+        ids = {item["id"] for r in reports for item in r["stored_items"]}
+        assert len(ids) == 8 * 60
+        assert count(http) == 8 * 60
+
+
+def test_a_write_without_the_key_is_401_before_its_body_is_read(database: str):
+    cfg = Settings(
+        database_url=database,
+        finite_check=False,
+        seed_on_start=False,
+        api_key="k3y",
+        max_body_bytes=4096,
+    )
+    with serving(cfg) as url, httpx.Client(base_url=url, timeout=60) as http:
+        oversized = b"{" + b" " * 100_000 + b"}"
+        for path in ("/designs", "/designs/import"):
+            body = problem(
+                http.post(path, content=oversized, headers={"content-type": "application/json"}),
+                401,
+            )
+            assert fields(body) == ["X-API-Key"]
