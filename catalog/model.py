@@ -822,7 +822,8 @@ def _type_message(error_type: str, value: Any) -> str:
     return f"expected {_EXPECTED[error_type]}, got {_kind_of(value)}"
 
 
-def _problems_from_pydantic(exc: PydanticValidationError) -> list[Problem]:
+def problems_from_pydantic(exc: PydanticValidationError) -> list[Problem]:
+    """The problems of a pydantic validation error, each naming its field (dotted path)."""
     problems = []
     for err in exc.errors(include_url=False):
         loc = [p for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-"))]
@@ -971,7 +972,7 @@ def parse_design(
     try:
         doc = Document.model_validate(dict(data), context=context)
     except PydanticValidationError as exc:
-        raise DesignError(_problems_from_pydantic(exc), source) from None
+        raise DesignError(problems_from_pydantic(exc), source) from None
 
     problems: list[Problem] = []
     if doc.joints is not None:
@@ -1000,7 +1001,7 @@ def parse_design(
         except PydanticValidationError as exc:  # a rotated copy can still fail a check
             problems.extend(
                 Problem(f"{path}.{p.field}" if p.field else path, p.message)
-                for p in _problems_from_pydantic(exc)
+                for p in problems_from_pydantic(exc)
             )
     if problems:
         raise DesignError(problems, source)

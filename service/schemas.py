@@ -17,8 +17,7 @@ from typing import Any, Literal, TypeVar
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from catalog.errors import InputFormatError
-from catalog.model import Document
-from catalog.model import _problems_from_pydantic as problems_from_pydantic
+from catalog.model import Document, problems_from_pydantic
 
 Query = TypeVar("Query", bound=BaseModel)
 

@@ -1253,14 +1253,7 @@ class Repository:
         starts now). Raises ``NotFoundError``, or ``ConflictError`` when the job is
         not queued."""
         with self._writing() as session:
-            row = session.get(JobRow, job_id, with_for_update=True)
-            if row is None:
-                raise _not_found("job", job_id)
-            if row.status != "queued":
-                raise ConflictError(
-                    f"job {job_id} is {row.status}, not queued",
-                    [Problem("status", f"the job is {row.status}, not queued")],
-                )
+            row = _queued_job(session, job_id)
             row.owner = owner
             row.heartbeat_at = utcnow()
 
@@ -1344,14 +1337,7 @@ class Repository:
     def _start_job(self, job_id: str, report: ImportReport) -> None:
         """Move the queued job to running, with the start of its report."""
         with self._writing() as session:
-            row = session.get(JobRow, job_id, with_for_update=True)
-            if row is None:
-                raise _not_found("job", job_id)
-            if row.status != "queued":
-                raise ConflictError(
-                    f"job {job_id} is {row.status}, not queued",
-                    [Problem("status", f"the job is {row.status}, not queued")],
-                )
+            row = _queued_job(session, job_id)
             row.status = "running"
             row.report = report.job_report()
             row.heartbeat_at = utcnow()
@@ -1479,6 +1465,20 @@ def _fail_row(row: JobRow, reason: str, now: datetime) -> None:
     if row.total is None:
         row.total = row.done
     row.report = {**(row.report or {}), "committed": row.stored > 0, "error": reason}
+
+
+def _queued_job(session: Session, job_id: str) -> JobRow:
+    """The queued job ``job_id``, locked for update; ``NotFoundError`` when there is
+    none, ``ConflictError`` when it is not queued."""
+    row = session.get(JobRow, job_id, with_for_update=True)
+    if row is None:
+        raise _not_found("job", job_id)
+    if row.status != "queued":
+        raise ConflictError(
+            f"job {job_id} is {row.status}, not queued",
+            [Problem("status", f"the job is {row.status}, not queued")],
+        )
+    return row
 
 
 def _not_found(what: str, ident: str) -> NotFoundError:
