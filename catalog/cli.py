@@ -30,6 +30,7 @@ from catalog.errors import InputFormatError, ManipcatError, Problem
 
 if TYPE_CHECKING:
     from catalog.isomorphism import Mapping_
+    from catalog.limits import Limits
     from catalog.model import Design
     from catalog.settings import Settings
     from catalog.store import ImportReport, Repository
@@ -219,9 +220,10 @@ class _Progress:
 
 
 def _analyze_items(
-    files: list[Path], fmt: str
+    files: list[Path], fmt: str, limits: Limits
 ) -> Iterator[tuple[str, Callable[[], tuple[Design, dict[str, Any]]]]]:
-    """(source, build) per design in the files; ``build`` makes the design and extras."""
+    """(source, build) per design in the files, read and validated within ``limits``;
+    ``build`` makes the design and extras."""
     from catalog.io.documents import load_design, read_documents
     from catalog.io.serroblib import read_tables, row_to_design
 
@@ -234,10 +236,10 @@ def _analyze_items(
 
                 yield f"{row.file}:{row.line}", build_row
             continue
-        for source, data in read_documents(path, fmt=None if fmt == "auto" else fmt):
+        for source, data in read_documents(path, fmt=None if fmt == "auto" else fmt, limits=limits):
 
             def build_doc(data: Any = data, source: str = source) -> tuple[Design, dict[str, Any]]:
-                return load_design(data, source=source), {}
+                return load_design(data, source=source, limits=limits), {}
 
             yield source, build_doc
 
@@ -267,16 +269,23 @@ def analyze(
     as_json: JsonFlag = False,
 ) -> None:
     """Analyse designs: composition, constraints, serial code, DOF, DOM and motion type."""
+    from dataclasses import replace
+
     from catalog.analysis import analyze as analyze_design
     from catalog.analysis import summary
-    from catalog.kinematics.motion import MobilityOptions
 
     if fmt not in ("auto", "yaml", "json", "jsonl", "serroblib"):
         raise typer.BadParameter(f"unknown format {fmt!r}", param_hint="--format")
-    options = MobilityOptions(finite=not instantaneous)
     failed = False
+    try:
+        settings = _settings()
+    except ManipcatError as exc:
+        _fail(exc, as_json)
+        raise typer.Exit(2) from None
+    # the service's analysis options and limits; the finite check unless --instantaneous
+    options = replace(settings.mobility_options, finite=not instantaneous)
     first = True
-    items = _analyze_items(files, fmt)
+    items = _analyze_items(files, fmt, settings.limits)
     while True:
         try:
             source, build = next(items)

@@ -474,3 +474,20 @@ def test_import_every_serroblib_table(database_url: str) -> None:
             assert record.dof == int(record.name[1])
     finally:
         engine.dispose()
+
+
+def test_analyze_reads_its_limits_and_budget_from_the_settings():
+    """The CLI analyses as the service does: with the settings' limits and options."""
+    ur5 = SEEDS / "ur5.yaml"
+    within = run("analyze", ur5, "--json", "--instantaneous")
+    assert within.exit_code == 0, within.output
+    over = run("analyze", ur5, "--json", env={"MANIPCAT_MAX_JOINTS": "4"})
+    assert over.exit_code == 2
+    error = json.loads(over.output.strip().splitlines()[-1])["error"]
+    assert error["kind"] == "limit-exceeded"
+    assert error["problems"][0]["field"] == "joints"
+    slow = run("analyze", ur5, "--json", env={"MANIPCAT_ANALYSIS_TIME_BUDGET": "1e-9"})
+    assert slow.exit_code == 2
+    assert json.loads(slow.output.strip().splitlines()[-1])["error"]["kind"] == (
+        "time-budget-exceeded"
+    )
