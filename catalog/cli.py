@@ -132,29 +132,13 @@ def _failing(as_json: bool) -> Iterator[None]:
         raise typer.Exit(2) from None
 
 
-def _missing_sqlite_file(url: str) -> str | None:
-    """The file of a SQLite URL when it does not exist (connecting would create it)."""
-    from sqlalchemy.engine import make_url
-
-    u = make_url(url)
-    if u.get_backend_name() != "sqlite" or u.database in (None, "", ":memory:"):
-        return None
-    return None if Path(str(u.database)).exists() else str(u.database)
-
-
-def _require_migrated(engine: Any, url: str) -> None:
-    """Refuse a database that does not exist or is not at the newest revision."""
-    from catalog.store.database import require_migrated
-
-    require_migrated(engine)
-
-
 @contextmanager
 def _catalogue(database_url: str | None, *, migrate: bool = False) -> Iterator[Repository]:
     """A repository on the catalogue with the settings' analysis options, limits and
     search time budget (migrated first with ``migrate``, else required to be at the
     newest revision); the engine is disposed on leaving."""
     from catalog.store import Repository, make_engine, upgrade
+    from catalog.store.database import require_migrated
 
     settings = _settings(database_url=database_url)
     engine = make_engine(settings.database_url, busy_timeout=settings.busy_timeout)
@@ -162,7 +146,7 @@ def _catalogue(database_url: str | None, *, migrate: bool = False) -> Iterator[R
         if migrate:
             upgrade(engine)
         else:
-            _require_migrated(engine, settings.database_url)
+            require_migrated(engine)
         yield Repository(
             engine,
             options=settings.mobility_options,
@@ -638,11 +622,12 @@ def db_upgrade(database_url: DatabaseUrl = None, as_json: JsonFlag = False) -> N
 def db_check(database_url: DatabaseUrl = None, as_json: JsonFlag = False) -> None:
     """Compare the models with the database's schema; exit 1 listing the differences."""
     from catalog.store import check, make_engine
+    from catalog.store.database import sqlite_file
 
     with _failing(as_json):
         settings = _settings(database_url=database_url)
-        missing = _missing_sqlite_file(settings.database_url)
-        if missing is not None:
+        missing = sqlite_file(settings.database_url)
+        if missing is not None and not missing.exists():
             differences = [f"the database file {missing} does not exist"]
         else:
             engine = make_engine(settings.database_url, busy_timeout=settings.busy_timeout)

@@ -626,7 +626,7 @@ def _path_text(path: _Path) -> str:
     return field_name(keys[::-1])
 
 
-def _text_problem(text: str) -> str | None:
+def text_problem(text: str) -> str | None:
     """What is wrong with a text of a document, or None."""
     found = _BAD_CHARACTER.search(text)
     if found is None:
@@ -701,7 +701,7 @@ def check_document_value(
                         size += len(key) + 2
                     else:
                         size += _text_size(key)
-                        wrong = _text_problem(key)
+                        wrong = text_problem(key)
                         if wrong is not None:
                             problem((parent, key), f"the key: {wrong}")
                 else:
@@ -714,7 +714,7 @@ def check_document_value(
                     size += len(value) + 2
                 else:
                     size += _text_size(value)
-                    wrong = _text_problem(value)
+                    wrong = text_problem(value)
                     if wrong is not None:
                         problem(parent if key is None else (parent, key), wrong)
             elif value is True or value is None:

@@ -8,7 +8,7 @@ aliases and the size after expansion (docs/DOCUMENTS.md, "Limits").
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import AsyncIterator, Mapping
 from typing import Any
 
 from fastapi import Request
@@ -29,21 +29,27 @@ def media_type(request: Request) -> str:
     return (request.headers.get("content-type") or "").split(";")[0].strip().lower()
 
 
-async def read_body(request: Request, limit: int) -> bytes:
-    """The request body, refused past ``limit`` bytes (declared or streamed)."""
+async def stream_body(request: Request, limit: int) -> AsyncIterator[bytes]:
+    """The request body chunk by chunk, refused (413, field ``body``) past ``limit``
+    bytes: on the declared ``Content-Length`` before a byte is read, else as it streams."""
     declared = request.headers.get("content-length")
     if declared is not None and declared.isdigit() and int(declared) > limit:
-        raise ServiceError("limit-exceeded", 413, f"the body is larger than {limit} bytes", "body")
-    chunks = []
+        raise body_too_large(limit)
     size = 0
     async for chunk in request.stream():
         size += len(chunk)
         if size > limit:
-            raise ServiceError(
-                "limit-exceeded", 413, f"the body is larger than {limit} bytes", "body"
-            )
-        chunks.append(chunk)
-    return b"".join(chunks)
+            raise body_too_large(limit)
+        yield chunk
+
+
+def body_too_large(limit: int) -> ServiceError:
+    return ServiceError("limit-exceeded", 413, f"the body is larger than {limit} bytes", "body")
+
+
+async def read_body(request: Request, limit: int) -> bytes:
+    """The request body, refused past ``limit`` bytes (declared or streamed)."""
+    return b"".join([chunk async for chunk in stream_body(request, limit)])
 
 
 def check_media_type(kind: str, accepted: tuple[str, ...]) -> None:

@@ -15,6 +15,7 @@ from fastapi.routing import APIRoute
 from pydantic import AfterValidator
 
 from catalog.errors import InputFormatError, Problem
+from catalog.model import text_problem
 from catalog.settings import Settings
 from catalog.store import Repository
 from catalog.store.repository import DesignFilters
@@ -60,13 +61,11 @@ async def run_cpu(request: Request, fn: Callable[..., T], *args: Any, **kwargs: 
 
 
 def _plain_text(value: str) -> str:
-    """Query and path text holds no NUL and no lone surrogate (neither can be stored)."""
-    if "\x00" in value:
-        raise ValueError("must not contain NUL characters")
-    try:
-        value.encode("utf-8")
-    except UnicodeEncodeError:
-        raise ValueError("must be valid Unicode text") from None
+    """Query and path text is text as a document's is: no lone surrogate, no control
+    character but tab, line feed and carriage return (PostgreSQL refuses NUL)."""
+    wrong = text_problem(value)
+    if wrong is not None:
+        raise ValueError(wrong)
     return value
 
 

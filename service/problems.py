@@ -23,7 +23,7 @@ from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from catalog.errors import ManipcatError
+from catalog.errors import ManipcatError, Problem
 
 log = logging.getLogger("manipcat.service")
 
@@ -74,8 +74,6 @@ class ServiceError(ManipcatError):
         field: str = "",
         headers: dict[str, str] | None = None,
     ) -> None:
-        from catalog.errors import Problem
-
         super().__init__(message, [Problem(field, message)] if field else [])
         self.kind = kind
         self.status = status

@@ -12,9 +12,8 @@ from catalog.diagram import composition_svg
 from catalog.io.bulk import iter_stream, sniff
 from catalog.store.repository import Dedup, ImportMode
 from service import schemas
-from service.bodies import media_type
+from service.bodies import check_media_type, media_type, stream_body
 from service.deps import Config, Filters, Repo, Text, Write, run_cpu
-from service.problems import ServiceError
 from service.routers.queries import document_reader
 
 router = APIRouter(tags=["designs"])
@@ -155,27 +154,10 @@ async def import_designs(
 ) -> JSONResponse:
     """Bulk import of a JSON array, JSON Lines (``application/x-ndjson``) or
     multi-document YAML. With ``async=true`` it runs as a job (``GET /jobs/{id}``)."""
-    kind = media_type(request)
-    if kind not in IMPORT_TYPES:
-        raise ServiceError(
-            "unsupported-media-type",
-            415,
-            f"the body's media type {kind!r} is not an import format "
-            "(give application/json, application/x-ndjson or application/yaml)",
-            "content-type",
-        )
+    check_media_type(media_type(request), IMPORT_TYPES)
     spool = tempfile.SpooledTemporaryFile(max_size=8 * 1024 * 1024)  # noqa: SIM115
     try:
-        size = 0
-        async for chunk in request.stream():
-            size += len(chunk)
-            if size > cfg.max_import_bytes:
-                raise ServiceError(
-                    "limit-exceeded",
-                    413,
-                    f"the body is larger than {cfg.max_import_bytes} bytes",
-                    "body",
-                )
+        async for chunk in stream_body(request, cfg.max_import_bytes):
             spool.write(chunk)
         spool.seek(0)
         fmt = sniff(request.headers.get("content-type"), spool.read(512))
