@@ -615,9 +615,8 @@ class Repository:
 
         It waits for this process's write turn and the database's write lock, each
         at most the busy timeout: then ``BusyError``, nothing written. A read-only
-        engine raises ``ReadOnlyError``.
+        engine raises ``ReadOnlyError`` (from ``serialised_writes``).
         """
-        self._writable()
         with serialised_writes(self.engine):
             try:
                 with (
@@ -715,6 +714,7 @@ class Repository:
             ):
                 known.setdefault(digest, ident)
         rows: list[dict[str, Any]] = []
+        positions: list[Position] = []
         for position, item in prepared:
             digest = item.values["content_hash"]
             if digest in known:
@@ -722,7 +722,7 @@ class Repository:
                 continue
             row = {"id": new_id(), "created_at": utcnow(), **item.values}
             rows.append(row)
-            stored.append((position, row["id"]))
+            positions.append(position)
             if dedup == "exact":
                 known[digest] = row["id"]
         if not rows:
@@ -730,7 +730,7 @@ class Repository:
         fresh = self._fresh_ids(session, [row["id"] for row in rows])
         for row, ident in zip(rows, fresh, strict=True):
             row["id"] = ident
-        stored = [(position, row["id"]) for (position, _), row in zip(stored, rows, strict=True)]
+        stored = list(zip(positions, fresh, strict=True))
         session.execute(insert(DesignRow), rows)
         return stored, duplicates, failures
 
