@@ -902,13 +902,9 @@ def report(
 
         def records() -> Iterator[Any]:
             nonlocal read
-            cursor: str | None = None
-            while True:
-                rows, cursor = repo.list(**filters, cursor=cursor, limit=500)
-                read += len(rows)
-                yield from rows
-                if cursor is None:
-                    return
+            for record in repo.iter_all(500, **filters):
+                read += 1
+                yield record
 
         pieces = iter_report(records(), cast("Any", fmt), title=title)
         first = next(pieces)  # every design read and every error raised: nothing written yet

@@ -880,11 +880,14 @@ class Repository:
                 session.scalar(select(func.count()).select_from(DesignRow).where(*conditions)) or 0
             )
 
-    def iter_all(self, batch_size: int | None = None) -> Iterator[DesignRecord]:
-        """Every stored design, oldest first, read batch by batch."""
+    def iter_all(
+        self, batch_size: int | None = None, **filters: Unpack[DesignFilters]
+    ) -> Iterator[DesignRecord]:
+        """Every stored design matching ``filters`` (all without), oldest first, read
+        page by page (``batch_size`` a page)."""
         cursor: str | None = None
         while True:
-            rows, cursor = self.list(cursor=cursor, limit=batch_size or self.batch_size)
+            rows, cursor = self.list(**filters, cursor=cursor, limit=batch_size or self.batch_size)
             yield from rows
             if cursor is None:
                 return

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, Literal
 
@@ -12,7 +11,7 @@ from fastapi.responses import FileResponse, Response, StreamingResponse
 
 from catalog import __version__
 from catalog.classify import class_tree, iter_report
-from catalog.store import DesignRecord, current_revision
+from catalog.store import current_revision
 from service import schemas
 from service.deps import Config, Filters, Repo, run_cpu
 
@@ -62,16 +61,7 @@ async def classification_report(
     More than ``MANIPCAT_REPORT_MAX_DESIGNS`` designs is 413 (field ``limit``):
     filter the report. The whole catalogue is read, and checked against the limit,
     before the first byte is sent."""
-
-    def records() -> Iterator[DesignRecord]:
-        cursor: str | None = None
-        while True:
-            rows, cursor = repo.list(**filters, cursor=cursor, limit=1000)
-            yield from rows
-            if cursor is None:
-                return
-
-    pieces = iter_report(records(), format, max_designs=cfg.report_max_designs)
+    pieces = iter_report(repo.iter_all(1000, **filters), format, max_designs=cfg.report_max_designs)
     first = await run_cpu(request, next, pieces, "")
     return StreamingResponse(itertools.chain([first], pieces), media_type=REPORT_TYPES[format])
 
