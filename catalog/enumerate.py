@@ -74,7 +74,6 @@ about two minutes. Most of the time goes into building and keying the chains.
 from __future__ import annotations
 
 import itertools
-import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -85,7 +84,12 @@ import numpy as np
 import numpy.typing as npt
 from networkx.algorithms import isomorphism as nxiso
 
-from catalog.errors import LimitExceededError, Problem, TimeBudgetExceededError
+from catalog.errors import (
+    LimitExceededError,
+    Problem,
+    check_deadline,
+    deadline_after,
+)
 from catalog.isomorphism import graph_key, match
 
 #: the largest number of links :func:`enumerate_chains` accepts
@@ -105,12 +109,11 @@ class _Clock:
     """A deadline on ``time.perf_counter()``; ``None`` means no limit."""
 
     def __init__(self, time_budget: float | None) -> None:
-        self.deadline = None if time_budget is None else time.perf_counter() + time_budget
+        self.deadline = deadline_after(time_budget)
 
     def check(self) -> None:
         """Raise :class:`TimeBudgetExceededError` once the deadline has passed."""
-        if self.deadline is not None and time.perf_counter() >= self.deadline:
-            raise TimeBudgetExceededError("the chain enumeration ran past its time budget")
+        check_deadline(self.deadline, "the chain enumeration")
 
 
 def joint_count(links: int, dof: int) -> int | None:

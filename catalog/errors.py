@@ -8,6 +8,7 @@ naming the field (a dotted path such as ``joints[2].axis.direction``) it is abou
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 
@@ -80,6 +81,19 @@ class TimeBudgetExceededError(ManipcatError):
     """A computation (mobility analysis, search) ran past its configured time budget."""
 
     kind = "time-budget-exceeded"
+
+
+def deadline_after(time_budget: float | None) -> float | None:
+    """The ``time.perf_counter()`` value ``time_budget`` seconds from now (None: no limit)."""
+    return None if time_budget is None else time.perf_counter() + time_budget
+
+
+def check_deadline(deadline: float | None, what: str, step: str = "") -> None:
+    """Raise :class:`TimeBudgetExceededError` once ``deadline`` (a
+    ``time.perf_counter()`` value) has passed, naming what ran past it (and where)."""
+    if deadline is not None and time.perf_counter() > deadline:
+        where = f" ({step})" if step else ""
+        raise TimeBudgetExceededError(f"{what} ran past its time budget{where}")
 
 
 class BusyError(ManipcatError):

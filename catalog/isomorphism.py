@@ -40,7 +40,7 @@ import numpy as np
 from networkx.algorithms import isomorphism as nxiso
 from numpy.typing import NDArray
 
-from catalog.errors import TimeBudgetExceededError
+from catalog.errors import check_deadline, deadline_after
 from catalog.geometry import Tolerance
 from catalog.model import Design, JointType
 from catalog.topology.constraints import Annotations, annotate
@@ -206,8 +206,7 @@ class _TimedMatcher(nxiso.GraphMatcher):  # type: ignore[misc]
         return bool(super().syntactic_feasibility(G1_node, G2_node))
 
     def semantic_feasibility(self, G1_node: Hashable, G2_node: Hashable) -> bool:
-        if self.deadline is not None and time.perf_counter() > self.deadline:
-            raise TimeBudgetExceededError("the isomorphism search ran past its time budget")
+        check_deadline(self.deadline, "the isomorphism search")
         return bool(super().semantic_feasibility(G1_node, G2_node))
 
 
@@ -313,7 +312,7 @@ def classes(
     buckets: dict[str, list[tuple[nx.Graph, list[Hashable]]]] = {}
     order: list[list[Hashable]] = []
     for ident, graph in graphs:
-        _past(deadline, "the isomorphism classes")
+        check_deadline(deadline, "the isomorphism classes")
         bucket = buckets.setdefault(key(graph), [])
         for representative, members in bucket:
             if match(graph, representative, deadline=deadline) is not None:
@@ -338,18 +337,6 @@ class Found:
 
     def as_dict(self) -> dict[str, Any]:
         return {"id": self.id, "mapping": self.mapping.as_dict()}
-
-
-def _deadline(time_budget: float | None) -> float | None:
-    return None if time_budget is None else time.perf_counter() + time_budget
-
-
-def _past(deadline: float | None, what: str, step: str = "") -> None:
-    """Raise :class:`~catalog.errors.TimeBudgetExceededError` once ``deadline`` (a
-    ``time.perf_counter()`` value) has passed, naming what ran past it (and where)."""
-    if deadline is not None and time.perf_counter() > deadline:
-        where = f" ({step})" if step else ""
-        raise TimeBudgetExceededError(f"{what} ran past its time budget{where}")
 
 
 #: every level, with and without actuation
@@ -414,12 +401,12 @@ class Collection:
         """Designs of the collection isomorphic to ``design`` at ``level``, with mappings."""
         if (level, actuation) not in self._index:
             raise ValueError(f"the collection does not index {level} (actuation {actuation})")
-        deadline = _deadline(time_budget)
+        deadline = deadline_after(time_budget)
         graph = level_graph(design, level, actuation=actuation)
         candidates = self._index[(level, actuation)].get(graph_key(graph), [])
         found = []
         for ident in candidates:
-            _past(deadline, "the search")
+            check_deadline(deadline, "the search")
             other = level_graph(self._designs[ident], level, actuation=actuation)
             mapping = match(graph, other, deadline=deadline)
             if mapping is not None:
@@ -458,11 +445,11 @@ class Collection:
         *,
         every: bool,
     ) -> list[str]:
-        deadline = _deadline(time_budget)
+        deadline = deadline_after(time_budget)
         graph = level_graph(leg, level, actuation=actuation)
         out = []
         for ident in sorted(table.get((level, actuation), {}).get(graph_key(graph), set())):
-            _past(deadline, "the search by legs")
+            check_deadline(deadline, "the search by legs")
             legs = [
                 level_graph(x, level, actuation=actuation) for x in leg_designs(self.get(ident))
             ]
@@ -604,7 +591,7 @@ def _invariants(design: Design, deadline: float | None = None) -> _Invariants:
         return _Invariants(False, np.sort(per_axis), _NONE[:, 0], len(dirs))
     angles = []
     for i in range(len(dirs) - 1):
-        _past(deadline, "the comparison", "comparing the axes")
+        check_deadline(deadline, "the comparison", "comparing the axes")
         u, v = dirs[i], dirs[i + 1 :]
         sine = np.linalg.norm(geometry.cross(u, v), axis=1)
         angles.append(np.arctan2(sine, np.abs(np.sum(u * v, axis=1))))
@@ -617,7 +604,7 @@ def _invariants(design: Design, deadline: float | None = None) -> _Invariants:
     m = geometry.cross(points, n)
     distances = []
     for i in range(len(located) - 1):
-        _past(deadline, "the comparison", "comparing the axes")
+        check_deadline(deadline, "the comparison", "comparing the axes")
         rest = slice(i + 1, None)
         d = np.empty(len(located) - i - 1)
         other_line = line[rest]
@@ -824,11 +811,11 @@ def compare(
     last and gets what is left of it, at most ``similarity_budget`` (its best bound
     so far is kept, see :func:`similarity`).
     """
-    deadline = _deadline(time_budget)
+    deadline = deadline_after(time_budget)
     ann_a = annotate(a)
-    _past(deadline, "the comparison", "annotating a")
+    check_deadline(deadline, "the comparison", "annotating a")
     ann_b = annotate(b)
-    _past(deadline, "the comparison", "annotating b")
+    check_deadline(deadline, "the comparison", "annotating b")
     comp = {
         act: next(
             _isomorphisms(
@@ -838,12 +825,12 @@ def compare(
         )
         for act in (True, False)
     }
-    _past(deadline, "the comparison", "matching the compositions")
+    check_deadline(deadline, "the comparison", "matching the compositions")
     ta = topology_graph(a, ann_a)
     tb = topology_graph(b, ann_b)
     topologies = _isomorphisms(ta, tb, deadline) if comp[True] is not None else iter(())
     topo = next(topologies, None)
-    _past(deadline, "the comparison", "matching the topologies")
+    check_deadline(deadline, "the comparison", "matching the topologies")
     geometry = scaled = False
     mapping: Mapping_ | None = None
     if topo is not None:
@@ -868,11 +855,11 @@ def compare(
                     break
                 if scaled and not may_equal:
                     break
-                _past(deadline, "the comparison", "trying the mappings for congruent axes")
+                check_deadline(deadline, "the comparison", "trying the mappings for congruent axes")
     elif (found := comp[True]) is not None:
         mapping = design_mapping(found)
     differences = _differences(a, b, mapping)
-    _past(deadline, "the comparison", "listing the differences")
+    check_deadline(deadline, "the comparison", "listing the differences")
     if topo is not None:  # isomorphic graphs: no edit at all
         sim, method = 1.0, "ged"
     else:
