@@ -284,7 +284,8 @@ def search_figures(queries: int) -> None:
     from catalog.io.serroblib import read_tables, row_to_document
     from catalog.kinematics.motion import MobilityOptions
     from catalog.resources import serroblib_dir
-    from catalog.store import Repository, find_isomorphic, make_engine, upgrade
+    from catalog.catalogue import Catalogue
+    from catalog.store import Repository, make_engine, upgrade
     from catalog.store.models import DesignRow
 
     seeds = seed_data()
@@ -294,11 +295,12 @@ def search_figures(queries: int) -> None:
         url = f"sqlite:///{folder / 'canon.sqlite'}"
         upgrade(url)
         engine = make_engine(url)
-        repo = Repository(engine, options=MobilityOptions(finite=False))
+        catalogue = Catalogue(Repository(engine), options=MobilityOptions(finite=False))
         start = time.perf_counter()
         items = [(f"seed:{k}", d) for k, d in seeds.items()]
         items += [(f"serroblib:{i}", d) for i, d in enumerate(serroblib)]
-        report = repo.import_items(items, mode="per-item", dedup="none")
+        report = catalogue.import_items(items, mode="per-item", dedup="none")
+        catalogue.close()
         print(f"\ncatalogue: {report.stored} designs (33 seeds, {len(serroblib)} SerRobLib chains)"
               f" imported in {time.perf_counter() - start:.1f} s")  # fmt: skip
         # the same catalogue keyed by the former algorithm
@@ -320,9 +322,9 @@ def search_figures(queries: int) -> None:
         new, old, per_seed = [], [], {}
         for name, doc in cases:
             design = load_design(doc)
-            t_new = timed(lambda d=design: find_isomorphic(repo, d, time_budget=60.0), 3)
+            t_new = timed(lambda d=design: catalogue.find(d, time_budget=60.0), 3)
             t_old = timed(lambda d=design: find_wl(wl_repo, d, 60.0), 3)
-            hits_new = sorted(r.id for r, _ in find_isomorphic(repo, design, time_budget=60.0))
+            hits_new = sorted(r.id for r, _ in catalogue.find(design, time_budget=60.0))
             hits_old = sorted(r.id for r, _ in find_wl(wl_repo, design, 60.0))
             assert hits_new == hits_old and hits_new, name
             new.append(t_new)

@@ -50,7 +50,9 @@ import httpx
 import uvicorn
 from sqlalchemy import create_engine, text
 
+from catalog.catalogue import Catalogue
 from catalog.io.bulk import iter_paths, iter_stream
+from catalog.io.documents import read_documents
 from catalog.kinematics.motion import MobilityOptions
 from catalog.model import design_dict
 from catalog.resources import serroblib_dir
@@ -70,19 +72,29 @@ def write_documents(path: Path, count: int) -> None:
             out.write(json.dumps(design_dict(decode(code, verify=False))) + "\n")
 
 
-def rss_mib() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+def rss_mib() -> tuple[float, float]:
+    """The peak resident set of this process and of its largest child (a worker), MiB."""
+    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return own, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
 
 
-def import_file(url: str, path: Path, finite: bool) -> tuple[float, int]:
+def seed_documents() -> list[dict[str, Any]]:
+    return [doc for path in sorted(seeds_dir().glob("*.yaml")) for _, doc in read_documents(path)]
+
+
+def import_file(url: str, path: Path, finite: bool, workers: int | None) -> tuple[float, int]:
+    """The seeds, then the designs of ``path`` (per-item, no deduplication): the
+    seconds the file took and the designs it stored."""
     upgrade(url)
-    repo = Repository(make_engine(url), options=MobilityOptions(finite=finite))
-    start = time.perf_counter()
-    with path.open("rb") as stream:
-        report = repo.import_items(
-            iter_stream(stream, "jsonl", str(path)), mode="per-item", dedup="none"
-        )
-    elapsed = time.perf_counter() - start
+    options = MobilityOptions(finite=finite)
+    with Catalogue(Repository(make_engine(url)), options=options, workers=workers) as catalogue:
+        catalogue.import_items(enumerate(seed_documents()), mode="per-item", dedup="none")
+        start = time.perf_counter()
+        with path.open("rb") as stream:
+            report = catalogue.import_items(
+                iter_stream(stream, "jsonl", str(path)), mode="per-item", dedup="none"
+            )
+        elapsed = time.perf_counter() - start
     assert report.failed == 0, report.errors[:3]
     return elapsed, report.stored
 
@@ -135,17 +147,32 @@ def serving(url: str) -> Iterator[httpx.Client]:
         thread.join()
 
 
-def query_latency(url: str, path: Path, queries: int) -> list[float]:
-    lines = path.read_text(encoding="utf-8").splitlines()
+def query_latency(url: str, path: Path, queries: int) -> tuple[list[float], dict[str, float]]:
+    """``POST /isomorphism`` (topology level) over HTTP: the seconds of each query
+    of ``queries`` designs of ``path`` and of each seed five times, and the median
+    per seed."""
+    with path.open(encoding="utf-8") as lines:
+        docs = [json.loads(line) for line in itertools.islice(lines, queries)]
     samples = []
+    per_seed: dict[str, float] = {}
     with serving(url) as client:
-        for line in lines[:queries]:
-            doc = json.loads(line)
+
+        def ask(doc: dict[str, Any]) -> float:
             start = time.perf_counter()
             result = client.post("/isomorphism", json={"design": doc, "level": "topology"})
-            samples.append(time.perf_counter() - start)
-            assert len(result.json()["results"]) == 1
-    return samples
+            took = time.perf_counter() - start
+            assert result.status_code == 200, result.text
+            assert result.json()["results"], doc["name"]
+            return took
+
+        for doc in docs:
+            samples.append(ask(doc))
+        for doc in seed_documents():
+            ask(doc)
+            times = [ask(doc) for _ in range(5)]
+            samples += times
+            per_seed[doc["name"]] = statistics.median(times)
+    return samples, per_seed
 
 
 def median_ms(call: Callable[[], object], repeat: int) -> tuple[float, float]:
@@ -165,11 +192,12 @@ def listing(repeat: int) -> None:
     with tempfile.TemporaryDirectory() as folder:
         url = f"sqlite:///{folder}/listing.db"
         upgrade(url)
-        repo = Repository(make_engine(url), options=MobilityOptions(finite=False))
-        repo.seed(seeds_dir())
-        report = repo.import_items(
-            iter_paths([serroblib_dir()], "serroblib"), mode="per-item", dedup="none"
-        )
+        repo = Repository(make_engine(url))
+        with Catalogue(repo, options=MobilityOptions(finite=False)) as catalogue:
+            catalogue.seed(seeds_dir())
+            report = catalogue.import_items(
+                iter_paths([serroblib_dir()], "serroblib"), mode="per-item", dedup="none"
+            )
         assert report.failed == 0, report.errors[:3]
         total = repo.count()
         print(f"SQLite catalogue of {total} designs (the seeds and the SerRobLib tables)")
@@ -192,9 +220,14 @@ def listing(repeat: int) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--count", type=int, default=2000)
+    parser.add_argument(
+        "--count", type=int, nargs="+", default=[1000], help="designs a file (one run each)"
+    )
     parser.add_argument("--queries", type=int, default=100)
     parser.add_argument("--no-postgres", action="store_true")
+    parser.add_argument(
+        "--workers", type=int, default=None, help="import workers (default: one a core)"
+    )
     parser.add_argument(
         "--list",
         action="store_true",
@@ -209,16 +242,22 @@ def main() -> None:
     )
     args = parser.parse_args()
     print(
-        f"machine: {platform.processor() or platform.machine()}, Python {platform.python_version()}"
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+        f"Python {platform.python_version()}"
     )
     if args.list:
         listing(args.repeat)
         return
+    for count in args.count:
+        run(count, args)
+
+
+def run(count: int, args: argparse.Namespace) -> None:
     with tempfile.TemporaryDirectory() as folder:
         data = Path(folder) / "designs.jsonl"
-        write_documents(data, args.count)
+        write_documents(data, count)
         size = data.stat().st_size / 2**20
-        print(f"{args.count} designs, {size:.1f} MiB of JSON Lines")
+        print(f"{count} designs, {size:.1f} MiB of JSON Lines, workers {args.workers or 'auto'}")
         backends = [("SQLite", lambda: f"sqlite:///{folder}/{secrets.token_hex(4)}.db")]
         if not args.no_postgres:
             backends.append(("PostgreSQL", postgres_database))
@@ -226,20 +265,26 @@ def main() -> None:
             modes = {"both": (False, True), "on": (True,), "off": (False,)}[args.finite]
             for finite in modes:
                 url = make()
-                before = rss_mib()
-                elapsed, stored = import_file(url, data, finite)
-                grown = rss_mib() - before
+                elapsed, stored = import_file(url, data, finite, args.workers)
+                own, child = rss_mib()
                 check = "with" if finite else "without"
                 print(
                     f"  {label:10s} import {check} the finite check: {stored / elapsed:7.1f} "
-                    f"designs/s ({elapsed:.1f} s), peak RSS growth {grown:.0f} MiB"
+                    f"designs/s ({elapsed:.1f} s); peak RSS {own:.0f} MiB, a worker {child:.0f} MiB"
                 )
                 if finite or args.finite == "off":
-                    ms = sorted(s * 1e3 for s in query_latency(url, data, args.queries))
+                    samples, per_seed = query_latency(url, data, args.queries)
+                    ms = sorted(s * 1e3 for s in samples)
                     p95 = ms[min(len(ms) - 1, round(0.95 * (len(ms) - 1)))]
                     print(
-                        f"  {label:10s} POST /isomorphism over HTTP, {stored} designs: "
-                        f"median {statistics.median(ms):.1f} ms, p95 {p95:.1f} ms"
+                        f"  {label:10s} POST /isomorphism over HTTP, {stored + 33} designs, "
+                        f"{len(ms)} queries: median {statistics.median(ms):.1f} ms, "
+                        f"p95 {p95:.1f} ms"
+                    )
+                    slowest = sorted(per_seed.items(), key=lambda kv: -kv[1])[:4]
+                    print(
+                        "    slowest seeds (median): "
+                        + ", ".join(f"{name} {t * 1e3:.1f} ms" for name, t in slowest)
                     )
                 if label == "PostgreSQL":
                     drop_postgres(url)

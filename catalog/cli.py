@@ -28,11 +28,11 @@ import typer
 from catalog.errors import InputFormatError, ManipcatError, Problem
 
 if TYPE_CHECKING:
+    from catalog.catalogue import Catalogue, ImportReport
     from catalog.isomorphism import Mapping_
     from catalog.limits import Limits
     from catalog.model import Design
     from catalog.settings import Settings
-    from catalog.store import ImportReport, Repository
 
 app = typer.Typer(
     name="manipcat",
@@ -132,10 +132,11 @@ def _failing(as_json: bool) -> Iterator[None]:
 
 
 @contextmanager
-def _catalogue(database_url: str | None, *, migrate: bool = False) -> Iterator[Repository]:
-    """A repository on the catalogue with the settings' analysis options, limits and
-    search time budget (migrated first with ``migrate``, else required to be at the
-    newest revision); the engine is disposed on leaving."""
+def _catalogue(database_url: str | None, *, migrate: bool = False) -> Iterator[Catalogue]:
+    """The catalogue with the settings' analysis options, limits, search time budget
+    and import workers (migrated first with ``migrate``, else required to be at the
+    newest revision); the engine is disposed and the workers stopped on leaving."""
+    from catalog.catalogue import Catalogue
     from catalog.store import Repository, make_engine, upgrade
     from catalog.store.database import require_migrated
 
@@ -146,12 +147,8 @@ def _catalogue(database_url: str | None, *, migrate: bool = False) -> Iterator[R
             upgrade(engine)
         else:
             require_migrated(engine)
-        yield Repository(
-            engine,
-            options=settings.mobility_options,
-            limits=settings.limits,
-            time_budget=settings.search_time_budget,
-        )
+        with Catalogue.of_settings(Repository(engine), settings) as catalogue:
+            yield catalogue
     finally:
         engine.dispose()
 
@@ -588,14 +585,11 @@ def find(
             ):
                 hits.append((hit.id, collection.get(hit.id).name, hit.mapping))
         else:
-            from catalog.store import find_isomorphic
-
-            with _catalogue(database_url) as repo:
-                budget = time_budget if time_budget is not None else repo.time_budget
-                for record, mapping in find_isomorphic(
-                    repo, query, level, actuation=not ignore_actuation, time_budget=budget
+            with _catalogue(database_url) as catalogue:
+                for found, mapping in catalogue.find(
+                    query, level, actuation=not ignore_actuation, time_budget=time_budget
                 ):
-                    hits.append((record.id, record.name, mapping))
+                    hits.append((found.id, found.name, mapping))
     for ident, name, mapping in hits:
         if as_json:
             _emit({"id": ident, "name": name, "level": level, "mapping": mapping.as_dict()})
@@ -671,10 +665,10 @@ def db_rekey(database_url: DatabaseUrl = None, as_json: JsonFlag = False) -> Non
 
     with (
         _failing(as_json),
-        _catalogue(database_url) as repo,
-        _Progress(not as_json, "rekey", total=repo.count()) as bar,
+        _catalogue(database_url) as catalogue,
+        _Progress(not as_json, "rekey", total=catalogue.store.count()) as bar,
     ):
-        changed = repo.rekey(
+        changed = catalogue.rekey(
             progress=lambda done, total: bar.update(done, total=total), on_error=rejected
         )
     result: dict[str, Any] = {"rekeyed": changed}
@@ -708,8 +702,8 @@ def seed(
             raise InputFormatError(
                 f"{source}: not a folder of seed designs", [Problem(str(source), "not a folder")]
             )
-        with _catalogue(database_url, migrate=True) as repo:
-            stored = repo.seed(source)
+        with _catalogue(database_url, migrate=True) as catalogue:
+            stored = catalogue.seed(source)
     if as_json:
         _emit({"seeded": stored})
     else:
@@ -773,8 +767,8 @@ def import_designs(
     stored item, each duplicate and each error with its position and field);
     exits with status 2 when any item failed.
     """
+    from catalog.catalogue import DEDUP_MODES, IMPORT_MODES
     from catalog.io.bulk import iter_paths
-    from catalog.store.repository import DEDUP_MODES, IMPORT_MODES
 
     if fmt not in IMPORT_FORMATS:
         raise typer.BadParameter(
@@ -823,7 +817,7 @@ def import_designs(
         on_error = unreadable if mode == "per-item" else None
         items = iter_paths(files, cast("Any", fmt), on_error=on_error, limits=_settings().limits)
         with (
-            _catalogue(database_url, migrate=True) as repo,
+            _catalogue(database_url, migrate=True) as catalogue,
             _Progress(not as_json, "import") as bar,
         ):
 
@@ -834,7 +828,7 @@ def import_designs(
                     f"failed {report.failed + len(read_errors)})",
                 )
 
-            report = repo.import_items(
+            report = catalogue.import_items(
                 items, mode=cast("Any", mode), dedup=cast("Any", dedup), progress=progress
             )
     if read_errors:
@@ -907,11 +901,11 @@ def report(
         "text": text,
     }
     read = 0
-    with _failing(as_json), _catalogue(database_url) as repo:
+    with _failing(as_json), _catalogue(database_url) as catalogue:
 
         def records() -> Iterator[Any]:
             nonlocal read
-            for record in repo.iter_all(500, **filters):
+            for record in catalogue.store.iter_all(500, **filters):
                 read += 1
                 yield record
 

@@ -36,7 +36,7 @@ import itertools
 import time
 from collections.abc import Callable, Hashable, Iterable, Mapping
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, TypeVar
 
 import networkx as nx
 import numpy as np
@@ -48,8 +48,10 @@ from catalog.errors import check_deadline, deadline_after
 from catalog.geometry import Tolerance
 from catalog.model import Design, JointType
 from catalog.topology.constraints import Annotations, annotate
+from catalog.topology.graph import composition_graph
 
 Level = Literal["composition", "topology"]
+T = TypeVar("T")
 LEVELS: tuple[Level, ...] = ("composition", "topology")
 
 FloatArray = NDArray[np.float64]
@@ -61,21 +63,6 @@ KEY_ALGORITHM = "canon-1"
 KEY_TIME_BUDGET = 5.0
 #: Weisfeiler-Lehman rounds of the node colours that prune VF2 (:func:`_colours`)
 WL_ITERATIONS = 5
-
-
-def composition_graph(design: Design, *, actuation: bool = True) -> nx.Graph:
-    """The labelled composition graph: links (``role``) and joints (``type``, actuation)."""
-    graph = nx.Graph()
-    for link in design.links:
-        role = design.role(link.id)
-        graph.add_node(("link", link.id), label=f"link:{role}")
-    for joint in design.joints:
-        label = f"joint:{joint.type.value}" + ("*" if actuation and joint.actuated else "")
-        node = ("joint", joint.id)
-        graph.add_node(node, label=label)
-        for lid in joint.links:
-            graph.add_edge(node, ("link", lid), label="")
-    return graph
 
 
 def _axis_node(design: Design, name: str) -> tuple[str, str]:
@@ -192,16 +179,125 @@ def design_keys(design: Design, *, time_budget: float | None = KEY_TIME_BUDGET) 
     ``time_budget`` (seconds, None for none) bounds the three canonical labellings
     together (:class:`~catalog.errors.TimeBudgetExceededError`).
     """
+    forms = design_forms(design, INDEXED, time_budget=time_budget)
+    return {name: forms[name].key for name in INDEXED} | {"algorithm": KEY_ALGORITHM}
+
+
+#: the (level, actuation) pair of each named form a catalogue keeps for a design
+FORMS: dict[str, tuple[Level, bool]] = {
+    "composition": ("composition", True),
+    "composition_unactuated": ("composition", False),
+    "topology": ("topology", True),
+    "topology_unactuated": ("topology", False),
+}
+#: the forms whose keys a catalogue indexes (the others it keeps for the mappings)
+INDEXED = ("composition", "composition_unactuated", "topology")
+
+
+def form_name(level: Level, actuation: bool) -> str:
+    """The name in :data:`FORMS` of a level with or without actuation."""
+    return level if actuation else f"{level}_unactuated"
+
+
+@dataclass(frozen=True)
+class LevelForm:
+    """A design's graph at one level in canonical form: its :func:`graph_key` and,
+    for each position of the canonical order, the joint or link id there (None
+    for the annotation nodes). Two designs of equal keys map joint to joint and
+    link to link by position (:func:`order_mapping`), with no graph rebuilt."""
+
+    key: str
+    order: tuple[str | None, ...]
+
+    @classmethod
+    def of(cls, graph: nx.Graph, form: CanonicalForm) -> LevelForm:
+        order = tuple(
+            str(node[1]) if isinstance(node, tuple) and node[0] in ("joint", "link") else None
+            for node in form.order
+        )
+        return cls(graph_key(graph, form=form), order)
+
+
+def order_mapping(query: CanonicalForm, order: Iterable[str | None]) -> Mapping_:
+    """The mapping from the design whose level graph has the canonical form
+    ``query`` to the design of :attr:`LevelForm.order` ``order`` (of an equal key):
+    node ``i`` of one canonical order to node ``i`` of the other."""
+    joints: dict[str, str] = {}
+    links: dict[str, str] = {}
+    for node, there in zip(query.order, order, strict=True):
+        if there is not None and isinstance(node, tuple):
+            if node[0] == "joint":
+                joints[str(node[1])] = there
+            elif node[0] == "link":
+                links[str(node[1])] = there
+    return Mapping_(joints, links)
+
+
+def design_forms(
+    design: Design,
+    names: Iterable[str] = tuple(FORMS),
+    *,
+    time_budget: float | None = KEY_TIME_BUDGET,
+) -> dict[str, LevelForm]:
+    """The design's :class:`LevelForm` for each name of :data:`FORMS` asked.
+
+    ``time_budget`` (seconds, None for none) bounds the labellings together
+    (:class:`~catalog.errors.TimeBudgetExceededError`).
+    """
     deadline = deadline_after(time_budget)
     ann = annotate(design)
-    return {
-        "composition": design_key(design, "composition", deadline=deadline),
-        "composition_unactuated": design_key(
-            design, "composition", actuation=False, deadline=deadline
-        ),
-        "topology": design_key(design, "topology", annotations=ann, deadline=deadline),
-        "algorithm": KEY_ALGORITHM,
-    }
+    out: dict[str, LevelForm] = {}
+    for name in names:
+        level, actuation = FORMS[name]
+        graph = level_graph(design, level, actuation=actuation, annotations=ann)
+        out[name] = LevelForm.of(graph, graph_form(graph, deadline=deadline))
+    return out
+
+
+@dataclass(frozen=True)
+class SearchQuery:
+    """A design asked for at one level (with or without actuation): its canonical
+    form there and the key that form has, and the indexed key whose bucket holds
+    the candidates (the same key, but for the topology without actuation, which a
+    catalogue does not index: its designs are among those of equal unactuated
+    composition)."""
+
+    name: str  # the name in FORMS
+    key: str
+    form: CanonicalForm
+    bucket: str  # a name of INDEXED
+    bucket_key: str
+
+
+def search_query(
+    design: Design, level: Level, *, actuation: bool = True, deadline: float | None = None
+) -> SearchQuery:
+    """The :class:`SearchQuery` of ``design`` at ``level``."""
+    name = form_name(level, actuation)
+    graph = level_graph(design, level, actuation=actuation)
+    form = graph_form(graph, deadline=deadline)
+    key = graph_key(graph, form=form)
+    if name in INDEXED:
+        return SearchQuery(name, key, form, name, key)
+    composition = level_graph(design, "composition", actuation=False)
+    bucket_key = graph_key(composition, deadline=deadline)
+    return SearchQuery(name, key, form, "composition_unactuated", bucket_key)
+
+
+def matches(
+    query: SearchQuery, candidates: Iterable[tuple[T, LevelForm]], *, deadline: float | None = None
+) -> list[tuple[T, Mapping_]]:
+    """The candidates isomorphic to the query, each with the mapping from the
+    query's design to it: those whose form at the query's level has the query's
+    key (the keys are exact), mapped by canonical order (:func:`order_mapping`).
+    The one search of the library and of the catalogue: a bucket of candidates
+    by key, then this."""
+    found = []
+    for item, form in candidates:
+        check_deadline(deadline, "the search")
+        if form.key == query.key:
+            found.append((item, order_mapping(query.form, form.order)))
+    return found
 
 
 def _same_label(a: Mapping[str, Any], b: Mapping[str, Any]) -> bool:
@@ -411,6 +507,7 @@ class Collection:
         self._with_legs = legs
         self._designs: dict[str, Design] = {}
         self._index: dict[tuple[str, bool], dict[str, list[str]]] = {k: {} for k in self._indexes}
+        self._forms: dict[tuple[str, bool], dict[str, LevelForm]] = {k: {} for k in self._indexes}
         self._legs: dict[tuple[str, bool], dict[str, set[str]]] = {}
         self._leg_sets: dict[tuple[str, bool], dict[str, set[str]]] = {}
 
@@ -420,11 +517,13 @@ class Collection:
     def add(self, ident: str, design: Design) -> None:
         """Index a design under the collection's levels (and its legs)."""
         self._designs[ident] = design
-        ann = annotate(design) if any(level == "topology" for level, _ in self._indexes) else None
+        names = [form_name(level, actuation) for level, actuation in self._indexes]
+        forms = design_forms(design, names)
         legs = leg_designs(design) if self._with_legs else []
-        for level, actuation in self._indexes:
-            key = design_key(design, level, actuation=actuation, annotations=ann)
-            self._index[(level, actuation)].setdefault(key, []).append(ident)
+        for (level, actuation), name in zip(self._indexes, names, strict=True):
+            form = forms[name]
+            self._forms[(level, actuation)][ident] = form
+            self._index[(level, actuation)].setdefault(form.key, []).append(ident)
             if self._with_legs:
                 leg_keys = {design_key(leg, level, actuation=actuation) for leg in legs}
                 for lk in leg_keys:
@@ -445,21 +544,17 @@ class Collection:
         actuation: bool = True,
         time_budget: float | None = 5.0,
     ) -> list[Found]:
-        """Designs of the collection isomorphic to ``design`` at ``level``, with mappings."""
-        if (level, actuation) not in self._index:
+        """Designs of the collection isomorphic to ``design`` at ``level``, with mappings
+        (:func:`matches` on the bucket of the query's key)."""
+        index = (level, actuation)
+        if index not in self._index:
             raise ValueError(f"the collection does not index {level} (actuation {actuation})")
         deadline = deadline_after(time_budget)
-        graph = level_graph(design, level, actuation=actuation)
-        form = graph_form(graph, deadline=deadline)
-        candidates = self._index[(level, actuation)].get(graph_key(graph, form=form), [])
-        found = []
-        for ident in candidates:
-            check_deadline(deadline, "the search")
-            other = level_graph(self._designs[ident], level, actuation=actuation)
-            mapping = canonical_mapping(form, graph_form(other, deadline=deadline))
-            if mapping is not None:
-                found.append(Found(ident, design_mapping(mapping)))
-        return found
+        query = search_query(design, level, actuation=actuation, deadline=deadline)
+        forms = self._forms[index]
+        bucket = self._index[index].get(query.key, [])
+        found = matches(query, ((ident, forms[ident]) for ident in bucket), deadline=deadline)
+        return [Found(ident, mapping) for ident, mapping in found]
 
     def containing_leg(
         self,

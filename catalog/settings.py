@@ -24,6 +24,8 @@ options and open the same database. Nothing is read at import time: call
 | ``MANIPCAT_WORKERS`` | threads that parse, validate and analyse request bodies | 4 |
 | ``MANIPCAT_JOB_WORKERS`` / ``MANIPCAT_JOB_QUEUE`` | import jobs run at once / waiting | 2 / 16 |
 | ``MANIPCAT_REPORT_MAX_DESIGNS`` | designs in one classification report | 20 000 |
+| ``MANIPCAT_IMPORT_WORKERS`` | processes preparing a bulk import's batches (1: none) | 1 a core |
+| ``MANIPCAT_IMPORT_BATCH`` | items a batch of a bulk import or rekey | 100 |
 """
 
 from __future__ import annotations
@@ -60,6 +62,8 @@ class Settings(BaseSettings):
     job_workers: int = Field(default=2, ge=1, le=64)
     job_queue: int = Field(default=16, ge=0, le=10_000)
     report_max_designs: int = Field(default=20_000, ge=1)
+    import_workers: int | None = Field(default=None, ge=1, le=64)
+    import_batch: int = Field(default=100, ge=1, le=10_000)
 
     @property
     def limits(self) -> Limits:

@@ -20,6 +20,7 @@ from fastapi.routing import APIRoute
 from sqlalchemy import Engine
 
 from catalog import __version__
+from catalog.catalogue import Catalogue
 from catalog.settings import Settings, load_settings
 from catalog.store import Repository, make_engine, seeds_dir, upgrade
 from catalog.store.database import require_migrated
@@ -39,9 +40,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             cfg.database_url, busy_timeout=cfg.busy_timeout, read_only=cfg.read_only
         )
         try:
-            repo = open_catalogue(engine, cfg)
-            runner = JobRunner(repo, max_workers=cfg.job_workers, max_queued=cfg.job_queue)
-            app.state.repository = repo
+            catalogue = open_catalogue(engine, cfg)
+            runner = JobRunner(
+                catalogue.store, max_workers=cfg.job_workers, max_queued=cfg.job_queue
+            )
+            app.state.catalogue = catalogue
             app.state.engine = engine
             app.state.jobs = runner
             app.state.cpu_limiter = CapacityLimiter(cfg.workers)
@@ -49,6 +52,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                 yield
             finally:
                 runner.shutdown(wait=True, timeout=10)
+                catalogue.close()
         finally:
             engine.dispose()
 
@@ -80,24 +84,19 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     return app
 
 
-def open_catalogue(engine: Engine, cfg: Settings) -> Repository:
-    """The repository of the catalogue: migrated, swept of the jobs a stopped server
-    left, and seeded when empty; in read-only mode only checked, never written."""
+def open_catalogue(engine: Engine, cfg: Settings) -> Catalogue:
+    """The catalogue: migrated, swept of the jobs a stopped server left, and seeded
+    when empty; in read-only mode only checked, never written."""
     if cfg.read_only:
         require_migrated(engine)
     else:
         upgrade(engine)
-    repo = Repository(
-        engine,
-        options=cfg.mobility_options,
-        limits=cfg.limits,
-        time_budget=cfg.search_time_budget,
-    )
+    catalogue = Catalogue.of_settings(Repository(engine), cfg)
     if not cfg.read_only:
-        repo.fail_orphaned_jobs()
+        catalogue.store.fail_orphaned_jobs()
         if cfg.seed_on_start:
-            repo.seed(seeds_dir(), only_if_empty=True)
-    return repo
+            catalogue.seed(seeds_dir(), only_if_empty=True)
+    return catalogue
 
 
 def spec(app: FastAPI) -> dict[str, Any]:

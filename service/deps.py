@@ -1,5 +1,6 @@
-"""Dependencies of the routes: the repository, the writer check, the list filters,
-strict query parameters, and the worker pool that runs CPU work off the event loop."""
+"""Dependencies of the routes: the catalogue and its store, the writer check, the list
+filters, strict query parameters, and the worker pool that runs CPU work off the
+event loop."""
 
 from __future__ import annotations
 
@@ -14,11 +15,11 @@ from fastapi.dependencies.models import Dependant
 from fastapi.routing import APIRoute
 from pydantic import AfterValidator
 
+from catalog.catalogue import Catalogue, DesignFilters
 from catalog.errors import InputFormatError, Problem
 from catalog.model import text_problem
 from catalog.settings import Settings
 from catalog.store import Repository
-from catalog.store.repository import DesignFilters
 from service.problems import ServiceError
 
 T = TypeVar("T")
@@ -32,10 +33,15 @@ def settings(request: Request) -> Settings:
     return cfg
 
 
+def catalogue(request: Request) -> Catalogue:
+    """The catalogue, opened on start: what the routes that store or search call."""
+    found: Catalogue = request.app.state.catalogue
+    return found
+
+
 def repository(request: Request) -> Repository:
-    """The catalogue's repository, made on start."""
-    repo: Repository = request.app.state.repository
-    return repo
+    """The catalogue's store: what the routes that only read call."""
+    return catalogue(request).store
 
 
 def writer(request: Request) -> None:
@@ -126,6 +132,7 @@ def design_filters(
 
 
 Repo = Annotated[Repository, Depends(repository)]
+Cat = Annotated[Catalogue, Depends(catalogue)]
 Filters = Annotated[DesignFilters, Depends(design_filters)]
 Config = Annotated[Settings, Depends(settings)]
 Write = Depends(writer)

@@ -11,11 +11,15 @@ is the validation schema of :class:`catalog.model.Document`.
 
 from __future__ import annotations
 
+import dataclasses
+import typing
 from collections.abc import Mapping
+from datetime import datetime
 from typing import Any, Literal, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 
+from catalog import catalogue, store
 from catalog.errors import InputFormatError
 from catalog.model import Document, problems_from_pydantic
 
@@ -156,25 +160,52 @@ class CompareQuery(BaseModel):
 
 # --- responses --------------------------------------------------------------------------
 
+#: the columns of a stored design that its response groups under ``keys`` or leaves out
+KEY_COLUMNS = (
+    "canonical",
+    "composition_key",
+    "composition_unactuated_key",
+    "topology_key",
+    "key_algorithm",
+    "forms",
+)
 
-class DesignSummary(BaseModel):
-    """A design in a list."""
 
-    id: str
-    name: str
-    notation: str | None
-    architecture: str
-    legs: int
-    dof: int | None
-    dom: int | None
-    motion: str | None
-    overconstrained: bool | None
-    has_geometry: bool
-    created_at: str
+def record_schema(
+    name: str,
+    record: type[Any],
+    *,
+    doc: str,
+    exclude: tuple[str, ...] = (),
+    **fields: Any,
+) -> type[BaseModel]:
+    """The response schema of a record the catalogue hands out (a dataclass with an
+    ``as_dict``): its fields, but ``exclude``, with their types, timestamps as ISO
+    8601 text, and ``fields`` (name -> type) added or replaced. The record is the
+    one spelling of what a response holds."""
+    hints = typing.get_type_hints(record)
+    definitions: dict[str, Any] = {}
+    for item in dataclasses.fields(record):
+        if item.name in exclude or item.name in fields:
+            continue
+        kind = hints[item.name]
+        if kind is datetime:
+            kind = str
+        elif kind == datetime | None:
+            kind = str | None
+        definitions[item.name] = (kind, ...)
+    definitions.update({key: (kind, ...) for key, kind in fields.items()})
+    model: type[BaseModel] = create_model(name, __doc__=doc, **definitions)
+    return model
+
+
+DesignSummary = record_schema(
+    "DesignSummary", store.DesignSummary, doc="A design in a list (the summary columns)."
+)
 
 
 class DesignPage(BaseModel):
-    items: list[DesignSummary]
+    items: list[DesignSummary]  # type: ignore[valid-type]
     next_cursor: str | None = Field(description="give it as ``cursor`` for the next page")
 
 
@@ -217,46 +248,24 @@ class DesignKeys(BaseModel):
     algorithm: str
 
 
-class StoredDesign(BaseModel):
-    """A stored design: the document as given, its keys, analysis and classes."""
-
-    id: str
-    name: str
-    document: dict[str, Any]
-    content_hash: str
-    keys: DesignKeys
-    analysis: Analysis
-    classification: dict[str, Any] | None
-    architecture: str
-    notation: str | None
-    legs: int
-    dof: int | None
-    dom: int | None
-    motion: str | None
-    overconstrained: bool | None
-    has_geometry: bool
-    source: str | None
-    created_at: str
+StoredDesign = record_schema(
+    "StoredDesign",
+    store.DesignRecord,
+    doc="A stored design: the document as given, its keys, analysis and classes.",
+    exclude=KEY_COLUMNS,
+    keys=DesignKeys,
+    analysis=Analysis,
+)
 
 
-class CreatedDesign(StoredDesign):
+class CreatedDesign(StoredDesign):  # type: ignore[misc,valid-type]
     created: bool = Field(description="false when deduplication found it stored")
     duplicate_of: str | None
 
 
-class ImportReport(BaseModel):
-    """The outcome of a bulk import."""
-
-    mode: str
-    dedup: str
-    committed: bool
-    total: int
-    stored: int
-    duplicates: int
-    failed: int
-    stored_items: list[dict[str, Any]]
-    duplicate_items: list[dict[str, Any]]
-    errors: list[dict[str, Any]]
+ImportReport = record_schema(
+    "ImportReport", catalogue.ImportReport, doc="The outcome of a bulk import."
+)
 
 
 class JobAccepted(BaseModel):
@@ -264,20 +273,12 @@ class JobAccepted(BaseModel):
     url: str
 
 
-class Job(BaseModel):
-    """A bulk-import job: its status, counts and report."""
-
-    id: str
-    kind: str
-    status: str
-    total: int | None
-    done: int
-    stored: int
-    duplicates: int
-    failed: int
-    report: dict[str, Any] | None
-    created_at: str
-    finished_at: str | None
+Job = record_schema(
+    "Job",
+    store.JobRecord,
+    doc="A bulk-import job: its status, counts and report.",
+    exclude=("owner", "heartbeat_at"),
+)
 
 
 class NamedDesign(BaseModel):

@@ -29,11 +29,11 @@ from databases import DatabaseFactory, new_database, postgres_admin
 from sqlalchemy import Engine, create_engine, inspect, make_url, select, text, update
 from sqlalchemy.exc import DBAPIError
 
+from catalog.catalogue import Catalogue, ImportInterruptedError
 from catalog.errors import BusyError, InputFormatError, NotMigratedError, ReadOnlyError
 from catalog.kinematics.motion import MobilityOptions
 from catalog.store import (
     ConflictError,
-    ImportInterruptedError,
     JobRunner,
     Repository,
     make_engine,
@@ -155,7 +155,7 @@ def test_eight_concurrent_per_item_imports_all_succeed_and_report_every_row(url:
     def run(series: int) -> None:
         engine = make_engine(url)
         try:
-            repo = Repository(engine, options=FAST)
+            repo = Catalogue(Repository(engine), workers=1, options=FAST)
             reports[series] = repo.import_items(
                 chains(series, sizes[series]), mode="per-item", dedup="exact"
             )
@@ -210,7 +210,7 @@ def unreadable_after(count: int) -> Iterator[tuple[int, dict[str, Any]]]:
 
 
 def test_an_import_stopped_midway_reports_what_it_committed(engine: Engine) -> None:
-    repo = Repository(engine, options=FAST, batch_size=100)
+    repo = Catalogue(Repository(engine), workers=1, options=FAST, batch_size=100)
     with pytest.raises(ImportInterruptedError) as caught:
         repo.import_items(unreadable_after(250), mode="per-item", dedup="exact")
     error = caught.value
@@ -230,7 +230,7 @@ def test_an_import_stopped_midway_reports_what_it_committed(engine: Engine) -> N
     assert caught.value.report.committed is False
     assert caught.value.report.stored == 0
     assert "nothing committed" in str(caught.value)
-    assert repo.count() == 200
+    assert repo.store.count() == 200
 
 
 class WriteLockHolder:
@@ -278,7 +278,7 @@ def test_a_busy_database_stops_the_import_with_what_it_committed(url: str) -> No
 
     engine = make_engine(url, busy_timeout=0.2)
     try:
-        repo = Repository(engine, options=FAST, batch_size=100)
+        repo = Catalogue(Repository(engine), workers=1, options=FAST, batch_size=100)
         try:
             with pytest.raises(ImportInterruptedError) as caught:
                 repo.import_items(items(), mode="per-item", dedup="exact")
@@ -299,7 +299,7 @@ def test_a_busy_database_stops_the_import_with_what_it_committed(url: str) -> No
                 repo.add(planar_chain(2, 0), dedup="exact")
         finally:
             holder.release()
-        assert repo.count() == 100
+        assert repo.store.count() == 100
     finally:
         engine.dispose()
 
@@ -342,13 +342,13 @@ def test_sqlite_writers_of_one_process_take_turns_in_order(tmp_path: Path) -> No
 
 
 def test_a_job_counts_what_its_import_committed(engine: Engine) -> None:
-    repo = Repository(engine, options=FAST, batch_size=100)
-    job = repo.create_job("import")
+    repo = Catalogue(Repository(engine), workers=1, options=FAST, batch_size=100)
+    job = repo.store.create_job("import")
     with pytest.raises(ImportInterruptedError):
         repo.import_items(unreadable_after(250), mode="per-item", dedup="none", job_id=job)
-    record = repo.get_job(job)
+    record = repo.store.get_job(job)
     assert record.status == "failed"
-    assert (record.done, record.stored) == (200, 200) == (repo.count(), repo.count())
+    assert (record.done, record.stored) == (200, 200) == (repo.store.count(), repo.store.count())
     assert record.report is not None
     assert record.report["committed"] is True
     assert "body:251: not valid JSON" in record.report["error"]
@@ -357,22 +357,22 @@ def test_a_job_counts_what_its_import_committed(engine: Engine) -> None:
 def test_an_import_stops_when_its_job_was_failed_meanwhile(engine: Engine) -> None:
     """A job that the orphan sweep (or anyone) marked failed stops its import at
     the next batch, which is rolled back: the job's counts stay what is stored."""
-    repo = Repository(engine, options=FAST, batch_size=100)
-    job = repo.create_job("import")
+    repo = Catalogue(Repository(engine), workers=1, options=FAST, batch_size=100)
+    job = repo.store.create_job("import")
 
     def items() -> Iterator[tuple[int, dict[str, Any]]]:
         for position, doc in chains(3, 300):
             if position == 150:
-                repo.fail_job(job, "interrupted: the server stopped before the job finished")
+                repo.store.fail_job(job, "interrupted: the server stopped before the job finished")
             yield position, doc
 
     with pytest.raises(ImportInterruptedError) as caught:
         repo.import_items(items(), mode="per-item", dedup="none", job_id=job)
     assert isinstance(caught.value.cause, ConflictError)
     assert caught.value.report.stored == 100
-    record = repo.get_job(job)
+    record = repo.store.get_job(job)
     assert (record.status, record.stored) == ("failed", 100)
-    assert repo.count() == 100
+    assert repo.store.count() == 100
 
 
 # --- crashes: kill -9 of CLI imports ----------------------------------------------------
@@ -594,12 +594,13 @@ RUN_A_JOB = textwrap.dedent(
     from pathlib import Path
     from catalog.io.bulk import iter_paths
     from catalog.kinematics.motion import MobilityOptions
+    from catalog.catalogue import Catalogue
     from catalog.store import JobRunner, Repository, make_engine
 
     url, path = sys.argv[1], Path(sys.argv[2])
-    repo = Repository(make_engine(url), options=MobilityOptions(finite=False))
-    runner = JobRunner(repo, max_workers=1, max_queued=1)
-    job, waiting = repo.create_job("import"), repo.create_job("import")
+    repo = Catalogue(Repository(make_engine(url)), workers=1, options=MobilityOptions(finite=False))
+    runner = JobRunner(repo.store, max_workers=1, max_queued=1)
+    job, waiting = repo.store.create_job("import"), repo.store.create_job("import")
     runner.submit(job, lambda: repo.import_items(
         iter_paths([path]), mode="per-item", dedup="exact", job_id=job))
     runner.submit(waiting, lambda: None)
@@ -613,7 +614,7 @@ def test_jobs_of_a_killed_server_are_failed_with_their_counts(
     url: str, engine: Engine, tmp_path: Path
 ) -> None:
     path = write_jsonl(tmp_path / "designs.jsonl", 4, 3000)
-    repo = Repository(engine, options=FAST)
+    repo = Catalogue(Repository(engine), workers=1, options=FAST)
     with subprocess.Popen(
         [sys.executable, "-c", RUN_A_JOB, url, str(path)],
         stdout=subprocess.PIPE,
@@ -623,16 +624,16 @@ def test_jobs_of_a_killed_server_are_failed_with_their_counts(
         try:
             assert process.stdout is not None
             job, waiting = process.stdout.readline().split()
-            wait_for(lambda: repo.get_job(job).stored >= 200, "the job to store two batches")
+            wait_for(lambda: repo.store.get_job(job).stored >= 200, "the job to store two batches")
             process.send_signal(signal.SIGKILL)
         finally:
             process.kill()
             process.wait()
-    assert repo.get_job(job).status == "running"
-    assert repo.get_job(waiting).status == "queued"
+    assert repo.store.get_job(job).status == "running"
+    assert repo.store.get_job(waiting).status == "queued"
 
-    assert sorted(repo.fail_orphaned_jobs()) == sorted([job, waiting])
-    record = repo.get_job(job)
+    assert sorted(repo.store.fail_orphaned_jobs()) == sorted([job, waiting])
+    record = repo.store.get_job(job)
     assert record.status == "failed"
     assert record.finished_at is not None
     assert record.report is not None
@@ -640,21 +641,21 @@ def test_jobs_of_a_killed_server_are_failed_with_their_counts(
     assert record.report["committed"] is True
     assert record.report["mode"] == "per-item"
     assert record.total == record.done
-    assert record.stored == repo.count()  # counted in the transactions that stored them
+    assert record.stored == repo.store.count()  # counted in the transactions that stored them
     assert record.stored % 100 == 0
-    queued = repo.get_job(waiting)
+    queued = repo.store.get_job(waiting)
     assert queued.status == "failed"
     assert queued.report is not None
     assert queued.report["error"] == "interrupted: the server stopped before the job started"
     assert (queued.total, queued.stored, queued.report["committed"]) == (0, 0, False)
-    assert repo.fail_orphaned_jobs() == []
+    assert repo.store.fail_orphaned_jobs() == []
 
 
 def test_which_jobs_are_orphans(url: str, engine: Engine) -> None:
     """The heartbeat rule (stale after ``stale_after``) holds everywhere; the owner
     rule fails at once the jobs of a dead process of this host, and of a runner of
     this process that stopped."""
-    repo = Repository(engine, options=FAST)
+    repo = Catalogue(Repository(engine), workers=1, options=FAST)
     # a live runner of this process; on a read-only engine it sweeps nothing itself
     viewer = make_engine(url, read_only=True)
     runner = JobRunner(Repository(viewer))
@@ -666,14 +667,14 @@ def test_which_jobs_are_orphans(url: str, engine: Engine) -> None:
         dead_owner = "/".join(parts)
         elsewhere_owner = "another-host/pid:[4026531836]/4242/0123456789ab"
 
-        live = repo.create_job()
-        repo.claim_job(live, runner.owner)
-        stale = repo.create_job()
-        repo.claim_job(stale, runner.owner)
-        elsewhere = repo.create_job(owner=elsewhere_owner)
-        dead = repo.create_job(owner=dead_owner)
-        stopped = repo.create_job(owner=new_owner())  # a runner of this process, not live
-        unclaimed = repo.create_job()
+        live = repo.store.create_job()
+        repo.store.claim_job(live, runner.owner)
+        stale = repo.store.create_job()
+        repo.store.claim_job(stale, runner.owner)
+        elsewhere = repo.store.create_job(owner=elsewhere_owner)
+        dead = repo.store.create_job(owner=dead_owner)
+        stopped = repo.store.create_job(owner=new_owner())  # a runner of this process, not live
+        unclaimed = repo.store.create_job()
         with engine.begin() as connection:
             connection.execute(
                 update(JobRow)
@@ -690,10 +691,10 @@ def test_which_jobs_are_orphans(url: str, engine: Engine) -> None:
         assert not owner_is_gone(elsewhere_owner)
         assert not owner_is_gone(None)
 
-        assert sorted(repo.fail_orphaned_jobs()) == sorted([stale, dead, stopped])
+        assert sorted(repo.store.fail_orphaned_jobs()) == sorted([stale, dead, stopped])
         for kept in (live, elsewhere, unclaimed):
-            assert repo.get_job(kept).status == "queued"
-        record = repo.get_job(dead)
+            assert repo.store.get_job(kept).status == "queued"
+        record = repo.store.get_job(dead)
         assert record.report is not None
         assert (record.status, record.total, record.stored) == ("failed", 7, 5)
         assert record.report == {
@@ -701,7 +702,7 @@ def test_which_jobs_are_orphans(url: str, engine: Engine) -> None:
             "error": "interrupted: the server stopped before the job finished",
         }
         # a heartbeat older than stale_after catches the jobs of other hosts too
-        assert sorted(repo.fail_orphaned_jobs(stale_after=0)) == sorted(
+        assert sorted(repo.store.fail_orphaned_jobs(stale_after=0)) == sorted(
             [live, elsewhere, unclaimed]
         )
     finally:
@@ -716,7 +717,7 @@ def test_which_jobs_are_orphans(url: str, engine: Engine) -> None:
 class Gate:
     """Work for a job that waits for the gate to open, then imports ``count`` designs."""
 
-    def __init__(self, repo: Repository) -> None:
+    def __init__(self, repo: Catalogue) -> None:
         self.repo = repo
         self.open = threading.Event()
         self.lock = threading.Lock()
@@ -741,23 +742,27 @@ class Gate:
 
 
 @pytest.fixture
-def repo(engine: Engine) -> Repository:
-    return Repository(engine, options=FAST)
+def repo(engine: Engine) -> Catalogue:
+    return Catalogue(Repository(engine), workers=1, options=FAST)
 
 
-def finish(repo: Repository, jobs: list[str]) -> None:
+def finish(repo: Catalogue, jobs: list[str]) -> None:
     """Wait for the jobs to finish."""
     wait_for(
-        lambda: all(repo.get_job(job).status in ("done", "failed") for job in jobs),
+        lambda: all(repo.store.get_job(job).status in ("done", "failed") for job in jobs),
         "the jobs to finish",
     )
 
 
-def test_the_job_runner_refuses_work_past_its_queue(repo: Repository) -> None:
+def test_the_job_runner_refuses_work_past_its_queue(repo: Catalogue) -> None:
     gate = Gate(repo)
-    runner = JobRunner(repo, max_workers=1, max_queued=1)
+    runner = JobRunner(repo.store, max_workers=1, max_queued=1)
     try:
-        first, second, third = repo.create_job(), repo.create_job(), repo.create_job()
+        first, second, third = (
+            repo.store.create_job(),
+            repo.store.create_job(),
+            repo.store.create_job(),
+        )
         runner.submit(first, gate.work(first, 1))
         wait_for(lambda: runner.running == [first], "the first job to start")
         runner.submit(second, gate.work(second, 2))
@@ -766,46 +771,50 @@ def test_the_job_runner_refuses_work_past_its_queue(repo: Repository) -> None:
         assert caught.value.kind == "busy"
         assert caught.value.retry_after > 0
         assert "the job queue is full (1 jobs running, 1 waiting)" in str(caught.value)
-        refused = repo.get_job(third)
+        refused = repo.store.get_job(third)
         assert refused.status == "failed"
         assert refused.report is not None
         assert refused.report["error"].startswith("refused: the job queue is full")
         assert runner.queued == [second]
-        assert repo.get_job(second).status == "queued"
-        assert repo.get_job(second).owner == runner.owner
+        assert repo.store.get_job(second).status == "queued"
+        assert repo.store.get_job(second).owner == runner.owner
         gate.open.set()
         finish(repo, [first, second])
     finally:
         gate.open.set()
         runner.shutdown(wait=True)
     for job in (first, second):
-        record = repo.get_job(job)
+        record = repo.store.get_job(job)
         assert (record.status, record.stored) == ("done", 3)
 
 
-def test_the_job_runner_runs_at_most_max_workers_at_once(repo: Repository) -> None:
+def test_the_job_runner_runs_at_most_max_workers_at_once(repo: Catalogue) -> None:
     gate = Gate(repo)
-    runner = JobRunner(repo, max_workers=2, max_queued=8)
-    jobs = [repo.create_job() for _ in range(5)]
+    runner = JobRunner(repo.store, max_workers=2, max_queued=8)
+    jobs = [repo.store.create_job() for _ in range(5)]
     try:
         for series, job in enumerate(jobs):
             runner.submit(job, gate.work(job, series))
         wait_for(lambda: len(runner.running) == 2, "two jobs to start")
         assert runner.queued == jobs[2:]
-        assert [repo.get_job(job).status for job in jobs[2:]] == ["queued"] * 3
+        assert [repo.store.get_job(job).status for job in jobs[2:]] == ["queued"] * 3
         gate.open.set()
         finish(repo, jobs)
     finally:
         gate.open.set()
         runner.shutdown(wait=True)
     assert gate.peak == 2
-    assert [repo.get_job(job).status for job in jobs] == ["done"] * 5
-    assert repo.count() == 15
+    assert [repo.store.get_job(job).status for job in jobs] == ["done"] * 5
+    assert repo.store.count() == 15
 
 
-def test_the_job_runner_fails_a_job_whose_work_raises(repo: Repository) -> None:
-    runner = JobRunner(repo, max_workers=1, max_queued=4)
-    broken, silent, interrupted = repo.create_job(), repo.create_job(), repo.create_job()
+def test_the_job_runner_fails_a_job_whose_work_raises(repo: Catalogue) -> None:
+    runner = JobRunner(repo.store, max_workers=1, max_queued=4)
+    broken, silent, interrupted = (
+        repo.store.create_job(),
+        repo.store.create_job(),
+        repo.store.create_job(),
+    )
 
     def boom() -> None:
         raise RuntimeError("the disk is full")
@@ -824,20 +833,20 @@ def test_the_job_runner_fails_a_job_whose_work_raises(repo: Repository) -> None:
         runner.shutdown(wait=True)
     errors = {}
     for job in (broken, silent, interrupted):
-        record = repo.get_job(job)
+        record = repo.store.get_job(job)
         assert record.status == "failed"
         assert record.report is not None
         errors[job] = record.report["error"]
     assert errors[broken] == "RuntimeError: the disk is full"
     assert errors[silent] == "the job's work ended without finishing the job"
     assert "body:251: not valid JSON" in errors[interrupted]
-    assert repo.get_job(interrupted).stored == 100 * (250 // 100) == repo.count()
+    assert repo.store.get_job(interrupted).stored == 100 * (250 // 100) == repo.store.count()
 
 
-def test_shutting_the_job_runner_down_fails_the_waiting_jobs(repo: Repository) -> None:
+def test_shutting_the_job_runner_down_fails_the_waiting_jobs(repo: Catalogue) -> None:
     gate = Gate(repo)
-    runner = JobRunner(repo, max_workers=1, max_queued=4)
-    first, second, third, late = (repo.create_job() for _ in range(4))
+    runner = JobRunner(repo.store, max_workers=1, max_queued=4)
+    first, second, third, late = (repo.store.create_job() for _ in range(4))
     try:
         runner.submit(first, gate.work(first, 1))
         wait_for(lambda: runner.running == [first], "the first job to start")
@@ -845,7 +854,7 @@ def test_shutting_the_job_runner_down_fails_the_waiting_jobs(repo: Repository) -
         runner.submit(third, gate.work(third, 3))
         assert runner.shutdown(wait=False) == [second, third]
         for job in (second, third):
-            record = repo.get_job(job)
+            record = repo.store.get_job(job)
             assert record.status == "failed"
             assert record.report is not None
             assert record.report["error"] == (
@@ -853,12 +862,12 @@ def test_shutting_the_job_runner_down_fails_the_waiting_jobs(repo: Repository) -
             )
         with pytest.raises(BusyError, match="the server is stopping"):
             runner.submit(late, gate.work(late, 4))
-        assert repo.get_job(late).status == "failed"
+        assert repo.store.get_job(late).status == "failed"
     finally:
         gate.open.set()
         runner.shutdown(wait=True)
-    assert repo.get_job(first).status == "done"
-    assert repo.count() == 3
+    assert repo.store.get_job(first).status == "done"
+    assert repo.store.count() == 3
 
 
 # --- fault 4: read-only opens write nothing ------------------------------------------------
@@ -870,17 +879,17 @@ def snapshot(folder: Path) -> dict[str, tuple[bytes, int]]:
 
 
 def refuses_writes(engine: Engine) -> None:
-    repo = Repository(engine, options=FAST)
-    assert repo.read_only
+    repo = Catalogue(Repository(engine), workers=1, options=FAST)
+    assert repo.store.read_only
     with pytest.raises(ReadOnlyError):
         repo.add(planar_chain(0, 0))
     with pytest.raises(ReadOnlyError):
-        repo.create_job()
+        repo.store.create_job()
     with pytest.raises(ReadOnlyError):
-        repo.fail_orphaned_jobs(stale_after=0)
+        repo.store.fail_orphaned_jobs(stale_after=0)
     with pytest.raises(ReadOnlyError):
         upgrade(engine)
-    JobRunner(repo).shutdown()  # no heartbeat, no sweep: nothing written
+    JobRunner(repo.store).shutdown()  # no heartbeat, no sweep: nothing written
 
 
 @pytest.mark.parametrize("start", ["missing", "empty"])
@@ -905,7 +914,9 @@ def test_a_read_only_open_of_a_sqlite_catalogue_reads_and_changes_no_byte(tmp_pa
     url = f"sqlite:///{tmp_path / 'catalog.db'}"
     upgrade(url)
     writable = make_engine(url)
-    Repository(writable, options=FAST).import_items(chains(0, 5), mode="per-item")
+    Catalogue(Repository(writable), workers=1, options=FAST).import_items(
+        chains(0, 5), mode="per-item"
+    )
     writable.dispose()
     before = snapshot(tmp_path)["catalog.db"]
     engine = make_engine(url, read_only=True)
@@ -956,7 +967,9 @@ def test_a_read_only_open_of_postgresql_writes_nothing(empty_postgres: str) -> N
     try:
         assert inspect(writable).get_table_names() == []
         upgrade(writable)
-        Repository(writable, options=FAST).import_items(chains(0, 3), mode="per-item")
+        Catalogue(Repository(writable), workers=1, options=FAST).import_items(
+            chains(0, 3), mode="per-item"
+        )
     finally:
         writable.dispose()
     engine = make_engine(empty_postgres, read_only=True)

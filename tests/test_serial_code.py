@@ -11,9 +11,10 @@ from typer.testing import CliRunner
 
 from catalog.cli import app
 from catalog.errors import CodeError
-from catalog.isomorphism import composition_graph, design_key, match
+from catalog.isomorphism import design_key, match
 from catalog.model import parse_design
 from catalog.topology.constraints import annotate
+from catalog.topology.graph import composition_graph
 from catalog.topology.serial_code import (
     SerialCode,
     code_counts,

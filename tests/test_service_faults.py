@@ -23,6 +23,7 @@ from databases import DatabaseFactory, new_database, postgres_admin
 from servers import serving
 from sqlalchemy import inspect, text
 
+from catalog.catalogue import Catalogue
 from catalog.errors import NotMigratedError
 from catalog.settings import Settings
 from catalog.store import Repository, make_engine
@@ -387,13 +388,13 @@ def test_a_full_job_queue_is_503_with_retry_after(
     new_database: DatabaseFactory, monkeypatch: pytest.MonkeyPatch
 ):
     release = threading.Event()
-    original = Repository.import_items
+    original = Catalogue.import_items
 
-    def held(self: Repository, *args: Any, **kwargs: Any) -> Any:
+    def held(self: Catalogue, *args: Any, **kwargs: Any) -> Any:
         release.wait(30)
         return original(self, *args, **kwargs)
 
-    monkeypatch.setattr(Repository, "import_items", held)
+    monkeypatch.setattr(Catalogue, "import_items", held)
     cfg = Settings(
         database_url=new_database(),
         finite_check=False,

@@ -23,6 +23,7 @@ from databases import DatabaseFactory, new_database, postgres_admin
 from sqlalchemy import Engine, inspect, text, update
 
 from catalog.analysis import analyze
+from catalog.catalogue import Catalogue
 from catalog.errors import DesignError, LimitExceededError
 from catalog.io.documents import load_design
 from catalog.isomorphism import classes, design_keys, level_graph
@@ -80,21 +81,21 @@ def scratch_engine(new_database: DatabaseFactory) -> Iterator[Engine]:
 
 
 @pytest.fixture
-def repo(scratch_engine: Engine) -> Repository:
+def repo(scratch_engine: Engine) -> Catalogue:
     """An empty catalogue (the scratch database, emptied before each test)."""
     with scratch_engine.begin() as connection:
         connection.execute(text("DELETE FROM designs"))
         connection.execute(text("DELETE FROM jobs"))
-    return Repository(scratch_engine, options=FAST, batch_size=10)
+    return Catalogue(Repository(scratch_engine), workers=1, options=FAST, batch_size=10)
 
 
 @pytest.fixture(scope="session")
-def seeded(new_database: DatabaseFactory) -> Iterator[Repository]:
+def seeded(new_database: DatabaseFactory) -> Iterator[Catalogue]:
     """A catalogue holding the seeds, shared by the tests that only read."""
     url = new_database()
     upgrade(url)
     engine = make_engine(url)
-    repository = Repository(engine, options=FAST)
+    repository = Catalogue(Repository(engine), workers=1, options=FAST)
     assert repository.seed(SEEDS) == 33
     yield repository
     engine.dispose()
@@ -132,7 +133,7 @@ def test_migrations_apply_to_an_empty_database_and_agree_with_the_models(
     url = new_database()
     assert current_revision(url) is None
     upgrade(url)
-    assert current_revision(url) == head_revision() == "0002"
+    assert current_revision(url) == head_revision() == "0003"
     assert check(url) == []
     engine = make_engine(url)
     try:
@@ -188,12 +189,12 @@ def test_migrations_work_from_another_working_directory(
 # --- single designs ----------------------------------------------------------------
 
 
-def test_add_get_delete_round_trip(repo: Repository) -> None:
+def test_add_get_delete_round_trip(repo: Catalogue) -> None:
     doc = seed_document("tsai_3upu")
     design = load_design(doc)
     added = repo.add(doc, source="test")
     assert added.duplicate_of is None
-    record = repo.get(added.id)
+    record = repo.store.get(added.id)
     assert len(record.id) == 12
     assert record.name == design.name
     assert record.document == doc
@@ -209,27 +210,29 @@ def test_add_get_delete_round_trip(repo: Repository) -> None:
     assert record.created_at.utcoffset().total_seconds() == 0  # type: ignore[union-attr]
     assert canonical_json(record.design()) == record.canonical
     assert json.dumps(record.as_dict())
-    repo.delete(added.id)
+    repo.store.delete(added.id)
     with pytest.raises(NotFoundError) as caught:
-        repo.get(added.id)
+        repo.store.get(added.id)
     assert caught.value.kind == "not-found"
     with pytest.raises(NotFoundError):
-        repo.delete(added.id)
+        repo.store.delete(added.id)
 
 
-def test_invalid_document_raises_and_writes_nothing(repo: Repository) -> None:
+def test_invalid_document_raises_and_writes_nothing(repo: Catalogue) -> None:
     with pytest.raises(DesignError) as caught:
         repo.add(broken_document())
     assert caught.value.problems[0].field == "joints[0].axis.direction"
     with pytest.raises(DesignError):
         repo.add({"name": "no composition"})
-    assert repo.count() == 0
+    assert repo.store.count() == 0
 
 
-def test_limits_are_enforced(repo: Repository, scratch_engine: Engine) -> None:
+def test_limits_are_enforced(repo: Catalogue, scratch_engine: Engine) -> None:
     with pytest.raises(LimitExceededError):
         repo.add(seed_document("puma560"), limits=Limits(max_joints=3))
-    small = Repository(scratch_engine, options=FAST, limits=Limits(max_joints=3))
+    small = Catalogue(
+        Repository(scratch_engine), workers=1, options=FAST, limits=Limits(max_joints=3)
+    )
     with pytest.raises(LimitExceededError):
         small.add(seed_document("puma560"))
     assert small.add(seed_document("planar_2r_arm")).duplicate_of is None
@@ -237,24 +240,32 @@ def test_limits_are_enforced(repo: Repository, scratch_engine: Engine) -> None:
     assert report.failed == 1
     assert report.errors[0]["kind"] == "limit-exceeded"
     assert report.errors[0]["field"] == "joints"
-    assert repo.count() == 1
+    assert repo.store.count() == 1
 
 
-def test_classification_is_stored_when_the_classifier_exists(
-    repo: Repository, monkeypatch: pytest.MonkeyPatch
+def test_each_row_keeps_its_classes_and_the_canonical_forms_of_its_level_graphs(
+    repo: Catalogue,
 ) -> None:
-    import sys
-    import types
+    """The classes are those of ``classes_of`` on the stored analysis; the forms
+    are the design's, so a search reads them instead of rebuilding the graphs."""
+    from catalog.classify import classes_of
+    from catalog.isomorphism import FORMS, design_forms
 
-    module = types.ModuleType("catalog.classify")
-
-    def classes_of(analysis: dict[str, Any]) -> dict[str, Any]:
-        return {"architecture": analysis["architecture"], "dof": analysis["dof"]}
-
-    module.classes_of = classes_of  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "catalog.classify", module)
-    record = repo.get(repo.add(seed_document("ur5")).id)
-    assert record.classification == {"architecture": "serial", "dof": 6}
+    doc = seed_document("ur5")
+    record = repo.store.get(repo.add(doc).id)
+    assert record.classification == classes_of(record.analysis)
+    assert record.classification["architecture"] == "serial"
+    assert record.classification["dof"] == 6
+    forms = design_forms(load_design(doc))
+    assert record.forms is not None
+    assert set(record.forms) == set(FORMS)
+    for name, form in forms.items():
+        assert record.forms[name] == {"key": form.key, "order": list(form.order)}
+    assert record.forms["topology"]["key"] == record.topology_key
+    # the six joints and seven links of the UR5 are in its canonical topology order
+    named = [n for n in record.forms["topology"]["order"] if n is not None]
+    assert len(named) == 13
+    assert len(set(named)) == 13
 
 
 # --- queries -----------------------------------------------------------------------
@@ -281,7 +292,7 @@ def test_classification_is_stored_when_the_classifier_exists(
     ids=lambda f: ",".join(f"{k}={v}" for k, v in f.items()),
 )
 def test_list_filters(
-    seeded: Repository, seed_facts: dict[str, dict[str, Any]], filters: dict[str, Any]
+    seeded: Catalogue, seed_facts: dict[str, dict[str, Any]], filters: dict[str, Any]
 ) -> None:
     def wanted(facts: dict[str, Any]) -> bool:
         for name, value in filters.items():
@@ -293,20 +304,20 @@ def test_list_filters(
         return True
 
     expected = {name for name, facts in seed_facts.items() if wanted(facts)}
-    rows, cursor = seeded.list(**filters, limit=100)
+    rows, cursor = seeded.store.list(**filters, limit=100)
     assert cursor is None
     assert {r.name for r in rows} == expected
-    assert seeded.count(**filters) == len(expected)
+    assert seeded.store.count(**filters) == len(expected)
     if "text" not in filters:
         assert expected  # every other filter picks something from the seeds
 
 
-def test_pagination_visits_every_row_once_in_a_stable_order(seeded: Repository) -> None:
+def test_pagination_visits_every_row_once_in_a_stable_order(seeded: Catalogue) -> None:
     def walk(**filters: Any) -> list[str]:
         seen: list[str] = []
         cursor = None
         while True:
-            rows, cursor = seeded.list(cursor=cursor, limit=7, **filters)
+            rows, cursor = seeded.store.list(cursor=cursor, limit=7, **filters)
             assert len(rows) <= 7
             seen += [r.id for r in rows]
             if cursor is None:
@@ -315,27 +326,27 @@ def test_pagination_visits_every_row_once_in_a_stable_order(seeded: Repository) 
     first = walk()
     assert len(first) == len(set(first)) == 33
     assert first == walk()
-    everything = seeded.list(limit=100)[0]
+    everything = seeded.store.list(limit=100)[0]
     assert first == [r.id for r in sorted(everything, key=lambda r: (r.created_at, r.id))]
-    assert [r.id for r in seeded.iter_all(batch_size=5)] == first
+    assert [r.id for r in seeded.store.iter_all(batch_size=5)] == first
     parallel = walk(architecture="parallel")
-    assert parallel == [i for i in first if seeded.get(i).architecture == "parallel"]
+    assert parallel == [i for i in first if seeded.store.get(i).architecture == "parallel"]
     with pytest.raises(InvalidQueryError):
-        seeded.list(cursor="not a cursor")
+        seeded.store.list(cursor="not a cursor")
     with pytest.raises(InvalidQueryError):
-        seeded.list(limit=0)
+        seeded.store.list(limit=0)
 
 
-def test_pagination_is_stable_under_inserts(repo: Repository) -> None:
+def test_pagination_is_stable_under_inserts(repo: Catalogue) -> None:
     docs = [doc for _, doc in seed_documents()]
     for doc in docs[:10]:
         repo.add(doc)
-    before = [r.id for r in repo.list(limit=100)[0]]
+    before = [r.id for r in repo.store.list(limit=100)[0]]
     seen: list[str] = []
     added: list[str] = []
     cursor: str | None = None
     while True:
-        rows, cursor = repo.list(limit=4, cursor=cursor)
+        rows, cursor = repo.store.list(limit=4, cursor=cursor)
         seen += [r.id for r in rows]
         if cursor is None:
             break
@@ -346,18 +357,18 @@ def test_pagination_is_stable_under_inserts(repo: Repository) -> None:
 
 
 def test_by_key_returns_the_candidates(
-    seeded: Repository, seed_facts: dict[str, dict[str, Any]]
+    seeded: Catalogue, seed_facts: dict[str, dict[str, Any]]
 ) -> None:
     for level in ("composition", "composition_unactuated", "topology"):
         key = seed_facts["Planar 3-RRR parallel manipulator"]["keys"][level]
         expected = {n for n, f in seed_facts.items() if f["keys"][level] == key}
-        assert {r.name for r in seeded.by_key(level, key)} == expected
-        assert {r.name for r in seeded.by_key(f"{level}_key", key)} == expected
+        assert {r.name for r in seeded.store.by_key(level, key)} == expected
+        assert {r.name for r in seeded.store.by_key(f"{level}_key", key)} == expected
     composition_key = seed_facts["Agile Eye"]["keys"]["composition"]
-    assert len(seeded.by_key("composition", composition_key)) == 3  # the three 3-_R_RR
-    assert seeded.by_key("topology", "no such key") == []
+    assert len(seeded.store.by_key("composition", composition_key)) == 3  # the three 3-_R_RR
+    assert seeded.store.by_key("topology", "no such key") == []
     with pytest.raises(InvalidQueryError):
-        seeded.by_key("geometry", "x")
+        seeded.store.by_key("geometry", "x")
 
 
 # --- deduplication -------------------------------------------------------------------
@@ -394,7 +405,7 @@ def relabelled(doc: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def test_exact_deduplication(repo: Repository) -> None:
+def test_exact_deduplication(repo: Catalogue) -> None:
     doc = seed_document("scara_rrpr")
     first = repo.add(doc, dedup="exact")
     assert first.duplicate_of is None
@@ -404,15 +415,18 @@ def test_exact_deduplication(repo: Repository) -> None:
     other = repo.add(doc, dedup="none")
     assert other.duplicate_of is None
     assert other.id != first.id
-    assert repo.count() == 2
-    assert [r.id for r in repo.by_hash(content_hash(load_design(doc)))] == [first.id, other.id]
+    assert repo.store.count() == 2
+    assert [r.id for r in repo.store.by_hash(content_hash(load_design(doc)))] == [
+        first.id,
+        other.id,
+    ]
     with pytest.raises(InvalidQueryError):
         repo.add(doc, dedup="geometry")  # type: ignore[arg-type]
 
 
-def test_topology_deduplication_finds_a_relabelled_copy(repo: Repository) -> None:
+def test_topology_deduplication_finds_a_relabelled_copy(repo: Catalogue) -> None:
     assert repo.seed(SEEDS) == 33
-    original = repo.list(text="tsai 3-upu")[0]
+    original = repo.store.list(text="tsai 3-upu")[0]
     assert len(original) == 1
     copy_ = relabelled(seed_document("tsai_3upu"))
     design = load_design(copy_)
@@ -426,7 +440,7 @@ def test_topology_deduplication_finds_a_relabelled_copy(repo: Repository) -> Non
     for joint in changed["joints"]:
         joint["actuated"] = False
     assert repo.add(changed, dedup="topology").duplicate_of is None
-    assert repo.count() == 35
+    assert repo.store.count() == 35
 
 
 # --- bulk imports ------------------------------------------------------------------
@@ -438,16 +452,16 @@ def three_items() -> Iterator[tuple[int, dict[str, Any]]]:
     yield 3, seed_document("planar_3rpr")
 
 
-def test_all_or_nothing_import_with_a_bad_item_stores_nothing(repo: Repository) -> None:
+def test_all_or_nothing_import_with_a_bad_item_stores_nothing(repo: Catalogue) -> None:
     report = repo.import_items(three_items(), mode="all-or-nothing")
     assert (report.total, report.stored, report.failed) == (3, 0, 1)
     assert not report.committed
     assert report.errors[0]["position"] == 2
     assert report.errors[0]["field"] == "joints[0].axis.direction"
-    assert repo.count() == 0
+    assert repo.store.count() == 0
 
 
-def test_per_item_import_stores_the_good_items(repo: Repository) -> None:
+def test_per_item_import_stores_the_good_items(repo: Catalogue) -> None:
     report = repo.import_items(three_items(), mode="per-item", source="upload")
     assert (report.total, report.stored, report.failed, report.duplicates) == (3, 2, 1, 0)
     assert report.committed
@@ -455,8 +469,8 @@ def test_per_item_import_stores_the_good_items(repo: Repository) -> None:
     assert report.errors[0]["field"] == "joints[0].axis.direction"
     assert report.errors[0]["kind"] == "invalid-design"
     assert [s["position"] for s in report.stored_items] == [1, 3]
-    assert repo.count() == 2
-    assert {repo.get(s["id"]).source for s in report.stored_items} == {"upload#1", "upload#3"}
+    assert repo.store.count() == 2
+    assert {repo.store.get(s["id"]).source for s in report.stored_items} == {"upload#1", "upload#3"}
     assert json.dumps(report.as_dict())
 
 
@@ -483,7 +497,7 @@ def some_seeds() -> Iterator[tuple[str, dict[str, Any]]]:
 
 @pytest.mark.parametrize("mode", ["all-or-nothing", "per-item"])
 @pytest.mark.parametrize("dedup", ["exact", "topology"])
-def test_importing_twice_adds_nothing(repo: Repository, mode: Any, dedup: Any) -> None:
+def test_importing_twice_adds_nothing(repo: Catalogue, mode: Any, dedup: Any) -> None:
     first = repo.import_items(some_seeds(), mode=mode, dedup=dedup)
     assert first.committed
     assert first.failed == 0
@@ -500,7 +514,7 @@ def test_importing_twice_adds_nothing(repo: Repository, mode: Any, dedup: Any) -
     for item in again.duplicate_items:
         if item["position"] in stored:
             assert item["duplicate_of"] == stored[item["position"]]
-    assert repo.count() == first.stored
+    assert repo.store.count() == first.stored
 
 
 def test_seeds_of_one_topology() -> None:
@@ -510,7 +524,7 @@ def test_seeds_of_one_topology() -> None:
 
 
 @pytest.mark.parametrize("mode", ["all-or-nothing", "per-item"])
-def test_duplicates_within_one_import(repo: Repository, mode: Any) -> None:
+def test_duplicates_within_one_import(repo: Catalogue, mode: Any) -> None:
     doc = seed_document("stanford_arm")
     report = repo.import_items([(1, doc), (2, doc), (3, relabelled(doc))], mode=mode)
     assert (report.stored, report.duplicates) == (2, 1)
@@ -521,11 +535,11 @@ def test_duplicates_within_one_import(repo: Repository, mode: Any) -> None:
         {"position": 1, "duplicate_of": first},
         {"position": 2, "duplicate_of": first},
     ]
-    assert repo.count() == 2
+    assert repo.store.count() == 2
 
 
 def test_all_or_nothing_import_is_invisible_until_it_commits(
-    repo: Repository, scratch_engine: Engine
+    repo: Catalogue, scratch_engine: Engine
 ) -> None:
     reader = Repository(scratch_engine)
     seen: list[int] = []
@@ -538,7 +552,7 @@ def test_all_or_nothing_import_is_invisible_until_it_commits(
     assert reader.count() == 33
 
 
-def test_per_item_import_commits_batch_by_batch(repo: Repository, scratch_engine: Engine) -> None:
+def test_per_item_import_commits_batch_by_batch(repo: Catalogue, scratch_engine: Engine) -> None:
     reader = Repository(scratch_engine)
     seen: list[int] = []
     repo.import_items(
@@ -547,7 +561,7 @@ def test_per_item_import_commits_batch_by_batch(repo: Repository, scratch_engine
     assert seen == [10, 20, 30, 33]
 
 
-def test_import_reads_its_input_lazily(repo: Repository) -> None:
+def test_import_reads_its_input_lazily(repo: Catalogue) -> None:
     read: list[int] = []
 
     def items() -> Iterator[tuple[int, dict[str, Any]]]:
@@ -562,9 +576,9 @@ def test_import_reads_its_input_lazily(repo: Repository) -> None:
     assert at_progress[:3] == [10, 20, 30]
 
 
-def test_import_job_records_progress_and_report(repo: Repository) -> None:
-    job = repo.create_job("import", total=3)
-    assert repo.get_job(job).status == "queued"
+def test_import_job_records_progress_and_report(repo: Catalogue) -> None:
+    job = repo.store.create_job("import", total=3)
+    assert repo.store.get_job(job).status == "queued"
     counts: list[int] = []
     repo.import_items(
         three_items(),
@@ -572,7 +586,7 @@ def test_import_job_records_progress_and_report(repo: Repository) -> None:
         job_id=job,
         progress=lambda r: counts.append(r.total),
     )
-    record = repo.get_job(job)
+    record = repo.store.get_job(job)
     assert record.status == "done"
     assert (record.total, record.done, record.stored, record.failed) == (3, 3, 2, 1)
     assert record.finished_at is not None
@@ -582,16 +596,16 @@ def test_import_job_records_progress_and_report(repo: Repository) -> None:
     assert record.report["errors"][0]["field"] == "joints[0].axis.direction"
     assert json.dumps(record.as_dict())
     with pytest.raises(ConflictError):
-        repo.update_job(job, status="running")
+        repo.store.update_job(job, status="running")
     with pytest.raises(ConflictError):
         repo.import_items(three_items(), job_id=job)
     with pytest.raises(NotFoundError):
-        repo.get_job("000000000000")
+        repo.store.get_job("000000000000")
 
-    failing = repo.create_job()
+    failing = repo.store.create_job()
     repo.import_items(three_items(), mode="all-or-nothing", job_id=failing)
-    assert repo.get_job(failing).status == "failed"
-    assert repo.get_job(failing).report["committed"] is False  # type: ignore[index]
+    assert repo.store.get_job(failing).status == "failed"
+    assert repo.store.get_job(failing).report["committed"] is False  # type: ignore[index]
 
 
 def test_concurrent_imports_store_each_design_once(scratch_engine: Engine) -> None:
@@ -602,9 +616,9 @@ def test_concurrent_imports_store_each_design_once(scratch_engine: Engine) -> No
 
     def run() -> None:
         try:
-            Repository(scratch_engine, options=FAST, batch_size=2).import_items(
-                iter(docs), mode="per-item", dedup="exact"
-            )
+            Catalogue(
+                Repository(scratch_engine), workers=1, options=FAST, batch_size=2
+            ).import_items(iter(docs), mode="per-item", dedup="exact")
         except BaseException as exc:  # reported below
             errors.append(exc)
 
@@ -620,9 +634,9 @@ def test_concurrent_imports_store_each_design_once(scratch_engine: Engine) -> No
 # --- rekey and seeds -------------------------------------------------------------------
 
 
-def test_rekey_repairs_tampered_rows(repo: Repository, scratch_engine: Engine) -> None:
+def test_rekey_repairs_tampered_rows(repo: Catalogue, scratch_engine: Engine) -> None:
     assert repo.seed(SEEDS) == 33
-    rows = repo.list(limit=3)[0]
+    rows = repo.store.list(limit=3)[0]
     with scratch_engine.begin() as connection:
         connection.execute(
             update(DesignRow)
@@ -638,7 +652,7 @@ def test_rekey_repairs_tampered_rows(repo: Repository, scratch_engine: Engine) -
     assert repo.rekey(lambda done, total: progress.append((done, total))) == 2
     assert progress[-1] == (33, 33)
     for row in rows:
-        fresh = repo.get(row.id)
+        fresh = repo.store.get(row.id)
         assert fresh.topology_key == row.topology_key
         assert fresh.key_algorithm == row.key_algorithm
         assert fresh.analysis == row.analysis
@@ -651,7 +665,7 @@ def test_rekey_repairs_tampered_rows(repo: Repository, scratch_engine: Engine) -
 
 
 def test_rekey_reports_documents_the_library_rejects(
-    repo: Repository, scratch_engine: Engine
+    repo: Catalogue, scratch_engine: Engine
 ) -> None:
     ident = repo.add(seed_document("ur5")).id
     with scratch_engine.begin() as connection:
@@ -665,48 +679,49 @@ def test_rekey_reports_documents_the_library_rejects(
     assert rejected == [ident]
 
 
-def test_seed_loads_the_whole_folder_once(repo: Repository) -> None:
+def test_seed_loads_the_whole_folder_once(repo: Catalogue) -> None:
     assert repo.seed(SEEDS) == 33
-    assert repo.count() == 33
-    assert {r.name for r in repo.iter_all()} == {
+    assert repo.store.count() == 33
+    assert {r.name for r in repo.store.iter_all()} == {
         load_design(doc).name for _, doc in seed_documents()
     }
-    assert {r.source for r in repo.iter_all()} == {f"seeds/{name}" for name, _ in seed_documents()}
+    assert {r.source for r in repo.store.iter_all()} == {
+        f"seeds/{name}" for name, _ in seed_documents()
+    }
     assert repo.seed(SEEDS) == 0
     assert repo.seed(SEEDS, only_if_empty=True) == 0
-    assert repo.count() == 33
+    assert repo.store.count() == 33
 
 
-def test_seed_refuses_a_broken_folder(repo: Repository, tmp_path: Path) -> None:
+def test_seed_refuses_a_broken_folder(repo: Catalogue, tmp_path: Path) -> None:
     (tmp_path / "good.yaml").write_text(yaml.safe_dump(seed_document("ur5")))
     (tmp_path / "bad.yaml").write_text(yaml.safe_dump(broken_document()))
     with pytest.raises(DesignError) as caught:
         repo.seed(tmp_path)
     assert caught.value.problems[0].field == "seeds/bad.yaml:joints[0].axis.direction"
-    assert repo.count() == 0
+    assert repo.store.count() == 0
 
 
 def test_topology_deduplication_needs_no_confirmation(
-    repo: Repository, scratch_engine: Engine
+    repo: Catalogue, scratch_engine: Engine
 ) -> None:
     """The keys are exact: an equal topology key is the duplicate, found without a
     search (so even with no time budget at all)."""
     ident = repo.add(seed_document("gough_stewart_6ups")).id
-    hasty = Repository(scratch_engine, options=FAST, time_budget=-1.0)
+    hasty = Catalogue(Repository(scratch_engine), workers=1, options=FAST, time_budget=-1.0)
     report = hasty.import_items(
         [(1, relabelled(seed_document("gough_stewart_6ups")))], mode="per-item", dedup="topology"
     )
     assert (report.stored, report.duplicates, report.failed) == (0, 1, 0)
     assert report.duplicate_items == [{"position": 1, "duplicate_of": ident}]
-    assert repo.count() == 1
+    assert repo.store.count() == 1
 
 
 def test_a_catalogue_keyed_by_another_algorithm_is_refused_until_rekeyed(
-    repo: Repository, scratch_engine: Engine
+    repo: Catalogue, scratch_engine: Engine
 ) -> None:
     from catalog.errors import NotMigratedError
     from catalog.isomorphism import KEY_ALGORITHM
-    from catalog.store import find_isomorphic
 
     doc = seed_document("tsai_3upu")
     ident = repo.add(doc).id
@@ -717,14 +732,14 @@ def test_a_catalogue_keyed_by_another_algorithm_is_refused_until_rekeyed(
             .where(DesignRow.id == ident)
             .values(topology_key="wl-nx-1:53:78:5c0e", key_algorithm="wl-nx-1")
         )
-    stale = Repository(scratch_engine, options=FAST)
+    stale = Catalogue(Repository(scratch_engine), workers=1, options=FAST)
     query = load_design(relabelled(doc))
     with pytest.raises(NotMigratedError, match=r"wl-nx-1 \(1\).*manipcat db rekey") as caught:
-        find_isomorphic(stale, query)
+        stale.find(query)
     assert caught.value.problems[0].field == "key_algorithm"
     report = stale.import_items([(1, relabelled(doc))], mode="per-item", dedup="topology")
     assert (report.stored, report.failed) == (0, 1)
     assert report.errors[0]["kind"] == "not-migrated"
     assert stale.rekey() == 1
-    assert stale.get(ident).key_algorithm == KEY_ALGORITHM
-    assert [record.id for record, _ in find_isomorphic(stale, query)] == [ident]
+    assert stale.store.get(ident).key_algorithm == KEY_ALGORITHM
+    assert [record.id for record, _ in stale.find(query)] == [ident]

@@ -42,7 +42,16 @@ def test_composition_graph_is_bipartite_with_roles_and_sides():
     assert g.nodes["link", "L0"]["role"] == "base"
     assert g.nodes["link", "L2"]["role"] == "ee"
     assert g.nodes["link", "L1"]["role"] == "link"
-    assert g.nodes["joint", "J1"] == {"kind": "joint", "type": "R", "actuated": True}
+    assert g.nodes["joint", "J1"] == {
+        "kind": "joint",
+        "type": "R",
+        "actuated": True,
+        "label": "joint:R*",
+    }
+    assert g.nodes["link", "L0"]["label"] == "link:base"
+    unactuated = composition_graph(design, actuation=False)
+    assert unactuated.nodes["joint", "J1"]["label"] == "joint:R"
+    assert unactuated.nodes["joint", "J1"]["actuated"] is True
     assert g.edges[("joint", "J4"), ("link", "L3")]["side"] == 0
     assert g.edges[("joint", "J4"), ("link", "L0")]["side"] == 1
     kinds = {g.nodes[n]["kind"] for e in g.edges for n in e}

@@ -1,6 +1,7 @@
 """The catalogue's storage: SQLAlchemy models, Alembic migrations and the repository.
 
-All SQL of the project lives in this package. ``database`` makes engines and
+All SQL of the project lives in this package, and nothing else: what the rows
+mean is :mod:`catalog.catalogue`'s. ``database`` makes engines and
 migrates; ``models`` holds the tables; ``repository`` reads and writes them;
 ``jobs`` runs import jobs on a bounded pool of threads.
 """
@@ -20,24 +21,19 @@ from catalog.store.database import (
 from catalog.store.errors import ConflictError, InvalidQueryError, NotFoundError
 from catalog.store.jobs import JobRunner
 from catalog.store.repository import (
-    Added,
+    Candidate,
     DesignRecord,
     DesignSummary,
-    ImportInterruptedError,
-    ImportReport,
     JobRecord,
     Repository,
-    find_isomorphic,
 )
 
 __all__ = [
-    "Added",
     "BusyError",
+    "Candidate",
     "ConflictError",
     "DesignRecord",
     "DesignSummary",
-    "ImportInterruptedError",
-    "ImportReport",
     "InvalidQueryError",
     "JobRecord",
     "JobRunner",
@@ -49,7 +45,6 @@ __all__ = [
     "current_revision",
     "default_url",
     "downgrade",
-    "find_isomorphic",
     "head_revision",
     "make_engine",
     "require_migrated",

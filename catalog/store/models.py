@@ -113,6 +113,8 @@ class DesignRow(Base):
     motion: Mapped[str | None] = mapped_column(String(16), nullable=True, index=True)
     overconstrained: Mapped[bool | None] = mapped_column(Boolean, nullable=True)
     has_geometry: Mapped[bool] = mapped_column(Boolean)
+    #: the canonical form of each level graph: {name: {"key", "order"}} (None before 0003)
+    forms: Mapped[dict[str, Any] | None] = mapped_column(JSONData, nullable=True)
     search_text: Mapped[str] = mapped_column(Text)
     source: Mapped[str | None] = mapped_column(Text, nullable=True)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime)

@@ -26,16 +26,26 @@ from catalog.model import JOINT_FREEDOM, Design, Joint, JointType, leg_letters
 Architecture = Literal["serial", "parallel", "hybrid", "closed", "open"]
 
 
-def composition_graph(design: Design) -> nx.Graph:
-    """The bipartite kinematic-composition graph of a design."""
+def composition_graph(design: Design, *, actuation: bool = True) -> nx.Graph:
+    """The bipartite kinematic-composition graph of a design.
+
+    Beside the attributes of the module's docstring, each node and edge has the
+    ``label`` its canonical key reads (:mod:`catalog.isomorphism`): ``link:<role>``,
+    ``joint:<type>`` with a ``*`` for an actuated joint (unless ``actuation`` is
+    false: the composition without actuation), and ``""`` on the edges.
+    """
     graph = nx.Graph(name=design.name, base=design.base, end_effector=design.end_effector)
     for link in design.links:
-        graph.add_node(("link", link.id), kind="link", role=design.role(link.id))
+        role = design.role(link.id)
+        graph.add_node(("link", link.id), kind="link", role=role, label=f"link:{role}")
     for joint in design.joints:
         node = ("joint", joint.id)
-        graph.add_node(node, kind="joint", type=joint.type.value, actuated=joint.actuated)
+        label = f"joint:{joint.type.value}" + ("*" if actuation and joint.actuated else "")
+        graph.add_node(
+            node, kind="joint", type=joint.type.value, actuated=joint.actuated, label=label
+        )
         for side, lid in enumerate(joint.links):
-            graph.add_edge(node, ("link", lid), side=side)
+            graph.add_edge(node, ("link", lid), side=side, label="")
     return graph
 
 

@@ -8,12 +8,12 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Path, Query, Request
 from fastapi.responses import JSONResponse, Response
 
+from catalog.catalogue import Dedup, ImportMode
 from catalog.diagram import composition_svg
 from catalog.io.bulk import iter_stream, sniff
-from catalog.store.repository import Dedup, DesignSummary, ImportMode
 from service import schemas
 from service.bodies import check_media_type, media_type, stream_body
-from service.deps import Config, Filters, Repo, Text, Write, run_cpu
+from service.deps import Cat, Config, Filters, Repo, Text, Write, run_cpu
 from service.routers.queries import document_reader
 
 router = APIRouter(tags=["designs"])
@@ -45,7 +45,7 @@ IMPORT_TYPES = (
     openapi_extra=schemas.document_body("a design document (JSON or YAML)"),
 )
 async def create_design(
-    request: Request, repo: Repo, cfg: Config, dedup: Dedup = "exact"
+    request: Request, catalogue: Cat, cfg: Config, dedup: Dedup = "exact"
 ) -> JSONResponse:
     """Store a design document (JSON or YAML). With ``dedup`` (default ``exact``)
     a design already stored is not stored again: the answer names it."""
@@ -53,8 +53,8 @@ async def create_design(
 
     def store() -> dict[str, Any]:
         data = document()
-        added = repo.add(data, source="api", dedup=dedup)
-        record = repo.get(added.id)
+        added = catalogue.add(data, source="api", dedup=dedup)
+        record = catalogue.store.get(added.id)
         return {
             **record.as_dict(),
             "created": added.duplicate_of is None,
@@ -78,23 +78,7 @@ def list_designs(
 ) -> dict[str, Any]:
     """Designs matching every filter given, a page at a time (``next_cursor``)."""
     rows, next_cursor = repo.list_summaries(**filters, cursor=cursor, limit=limit)
-    return {"items": [summary(r) for r in rows], "next_cursor": next_cursor}
-
-
-def summary(record: DesignSummary) -> dict[str, Any]:
-    return {
-        "id": record.id,
-        "name": record.name,
-        "notation": record.notation,
-        "architecture": record.architecture,
-        "legs": record.legs,
-        "dof": record.dof,
-        "dom": record.dom,
-        "motion": record.motion,
-        "overconstrained": record.overconstrained,
-        "has_geometry": record.has_geometry,
-        "created_at": record.created_at.isoformat(),
-    }
+    return {"items": [r.as_dict() for r in rows], "next_cursor": next_cursor}
 
 
 @router.get(
@@ -146,7 +130,7 @@ async def diagram(request: Request, design_id: DesignId, repo: Repo) -> Response
 )
 async def import_designs(
     request: Request,
-    repo: Repo,
+    catalogue: Cat,
     cfg: Config,
     mode: ImportMode = "all-or-nothing",
     dedup: Dedup = "exact",
@@ -169,7 +153,7 @@ async def import_designs(
     def run(job_id: str | None) -> dict[str, Any]:
         try:
             items = iter_stream(spool, fmt, "body", limits=cfg.limits)
-            return repo.import_items(
+            return catalogue.import_items(
                 items, mode=mode, dedup=dedup, source="api", job_id=job_id
             ).as_dict()
         finally:
@@ -177,7 +161,7 @@ async def import_designs(
 
     if background:
         runner = request.app.state.jobs
-        job = repo.create_job("import")
+        job = catalogue.store.create_job("import")
         try:
             runner.submit(job, lambda: run(job))
         except BaseException:

@@ -13,10 +13,10 @@ from catalog.io.documents import load_design
 from catalog.isomorphism import compare
 from catalog.model import Design
 from catalog.settings import Settings
-from catalog.store import Repository, find_isomorphic
+from catalog.store import Repository
 from service import schemas
 from service.bodies import as_mapping, media_type, parse_body, read_body
-from service.deps import Config, Repo, run_cpu
+from service.deps import Cat, Config, Repo, run_cpu
 
 router = APIRouter(tags=["queries"])
 
@@ -68,7 +68,7 @@ async def analyze_design(
         '``{"design": <document>}`` or ``{"design_id": <id>}``, with ``"level"``',
     ),
 )
-async def isomorphism(request: Request, repo: Repo, cfg: Config) -> dict[str, Any]:
+async def isomorphism(request: Request, catalogue: Cat, cfg: Config) -> dict[str, Any]:
     """Stored designs isomorphic to ``{"design": <document>}`` or
     ``{"design_id": <id>}`` at ``"level"`` (composition or topology), with mappings."""
     document = await document_reader(request, cfg)
@@ -76,20 +76,14 @@ async def isomorphism(request: Request, repo: Repo, cfg: Config) -> dict[str, An
     def run() -> dict[str, Any]:
         query = schemas.parse_query(schemas.IsomorphismQuery, document())
         if query.design_id is not None:
-            design, _ = resolve(repo, query.design_id, "design_id", cfg)
+            design, _ = resolve(catalogue.store, query.design_id, "design_id", cfg)
         elif query.design is not None:
             design = design_of(query.design, "design", cfg)
         else:
             raise InputFormatError(
                 "give 'design' (a document) or 'design_id'", [Problem("design", "required")]
             )
-        found = find_isomorphic(
-            repo,
-            design,
-            query.level,
-            actuation=not query.ignore_actuation,
-            time_budget=cfg.search_time_budget,
-        )
+        found = catalogue.find(design, query.level, actuation=not query.ignore_actuation)
         return {
             "level": query.level,
             "ignore_actuation": query.ignore_actuation,

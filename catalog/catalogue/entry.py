@@ -1,0 +1,376 @@
+"""A design as the catalogue keeps it: an :class:`Entry`, computed once from its document.
+
+An entry holds everything a catalogue row stores and every search reads: the
+document as given, the canonical JSON and its hash, the canonical forms of the
+design's level graphs (their keys, indexed, and their canonical orders, which
+map one design onto another with no graph rebuilt), the analysis of
+``manipcat analyze`` (DESIGN.md section 9), the classes, and the figures the
+listings filter on, typed.
+
+:func:`make_entry` validates, keys and analyses a document in one call; the
+pieces are :func:`keyed_entry` (validation and keys) and :func:`analysed`.
+:func:`prepare_batch` prepares a batch of documents for an import, the errors
+as :class:`Failure` values (plain data, so that a worker process can hand them
+back), and :class:`Preparer` runs it in a pool of processes.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import multiprocessing
+import multiprocessing.connection
+import os
+import threading
+from collections import deque
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field, replace
+from datetime import date, datetime
+from typing import Any
+
+from catalog.analysis import analyze
+from catalog.classify import classes_of
+from catalog.errors import DesignError, ManipcatError, Problem
+from catalog.io.documents import load_design
+from catalog.isomorphism import INDEXED, KEY_ALGORITHM, LevelForm, design_forms
+from catalog.kinematics.motion import MobilityOptions
+from catalog.limits import Limits
+from catalog.model import Design, canonical_json, content_hash
+
+Position = int | str
+
+#: a design read back from the catalogue was checked against the limits when stored
+STORED_LIMITS = Limits(
+    max_joints=10**9, max_links=10**9, max_document_bytes=1 << 40, max_magnitude=1e300
+)
+
+
+@dataclass(frozen=True)
+class Figures:
+    """What a listing shows and filters on, read off the analysis once."""
+
+    architecture: str
+    notation: str | None
+    legs: int
+    dof: int | None
+    dom: int | None
+    motion: str | None
+    overconstrained: bool | None
+
+    @classmethod
+    def of(cls, analysis: Mapping[str, Any]) -> Figures:
+        overconstraint = analysis.get("overconstraint")
+        return cls(
+            architecture=analysis["architecture"],
+            notation=analysis["notation"],
+            legs=len(analysis["composition"]["legs"]),
+            dof=analysis.get("dof"),
+            dom=analysis.get("dom"),
+            motion=analysis.get("motion"),
+            overconstrained=None if overconstraint is None else overconstraint > 0,
+        )
+
+
+@dataclass(frozen=True)
+class Entry:
+    """A validated, keyed (and, once :func:`analysed`, analysed) design.
+
+    ``forms`` maps each name of :data:`catalog.isomorphism.FORMS` to the design's
+    :class:`~catalog.isomorphism.LevelForm` there; ``keys`` are the indexed ones.
+    ``analysis``, ``classification`` and ``figures`` are None until analysed.
+    ``source`` says where the document came from (``file#position``, ``api``).
+    """
+
+    name: str
+    document: dict[str, Any]
+    canonical: str
+    content_hash: str
+    forms: dict[str, LevelForm]
+    has_geometry: bool
+    search_text: str
+    source: str | None
+    analysis: dict[str, Any] | None = None
+    classification: dict[str, Any] | None = None
+    figures: Figures | None = None
+    #: the design itself, kept while the entry is being prepared (never serialised)
+    design_: Design | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def keys(self) -> dict[str, str]:
+        """The indexed keys, as :func:`catalog.isomorphism.design_keys` gives them."""
+        return {name: self.forms[name].key for name in INDEXED} | {"algorithm": KEY_ALGORITHM}
+
+    @property
+    def key_algorithm(self) -> str:
+        return KEY_ALGORITHM
+
+    def design(self) -> Design:
+        """The design (rebuilt from the canonical JSON when not kept)."""
+        if self.design_ is not None:
+            return self.design_
+        return load_design(json.loads(self.canonical), limits=STORED_LIMITS, source=self.source)
+
+    def as_json(self) -> dict[str, Any]:
+        """The entry as JSON-ready data (the design left out); :meth:`from_json` reads it."""
+        data = asdict(replace(self, design_=None))
+        del data["design_"]
+        return data
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> Entry:
+        values = dict(data)
+        values["forms"] = {
+            name: LevelForm(form["key"], tuple(form["order"]))
+            for name, form in values["forms"].items()
+        }
+        if values.get("figures") is not None:
+            values["figures"] = Figures(**values["figures"])
+        return cls(**values)
+
+
+@dataclass(frozen=True)
+class Failure:
+    """Why an item was not prepared: the fields of an import report's error."""
+
+    kind: str
+    message: str
+    problems: list[dict[str, Any]]
+
+    @classmethod
+    def of(cls, exc: ManipcatError) -> Failure:
+        return cls(exc.kind, str(exc), [p.as_dict() for p in exc.problems])
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, datetime | date):
+        return value.isoformat()
+    raise TypeError(f"{type(value).__name__} is not representable in JSON")
+
+
+def as_json(data: Any, what: str, source: str | None) -> Any:
+    """``data`` after a round trip through JSON (dates become ISO 8601 text); a
+    ``DesignError`` when it has no JSON form."""
+    try:
+        return json.loads(json.dumps(data, default=_json_default, allow_nan=False))
+    except (TypeError, ValueError) as exc:
+        problem = Problem("", f"the {what} is not representable in JSON: {exc}")
+        raise DesignError([problem], source) from None
+
+
+def keyed_entry(
+    document: Mapping[str, Any],
+    *,
+    source: str | None,
+    limits: Limits,
+) -> Entry:
+    """Validate and key a document (no analysis yet); raises the library's errors
+    (the canonical labellings within :data:`~catalog.isomorphism.KEY_TIME_BUDGET`)."""
+    design = load_design(document, limits=limits, source=source)
+    forms = design_forms(design)
+    return Entry(
+        name=design.name,
+        document=as_json(document, "document", source),
+        canonical=canonical_json(design),
+        content_hash=content_hash(design),
+        forms=forms,
+        has_geometry=design.has_geometry,
+        search_text="\n".join([design.name, *design.references]).lower(),
+        source=source,
+        design_=design,
+    )
+
+
+def analysed(entry: Entry, options: MobilityOptions) -> Entry:
+    """The entry with its analysis, classes and figures."""
+    analysis = as_json(analyze(entry.design(), options), "analysis", entry.source)
+    classification = as_json(dict(classes_of(analysis)), "classification", entry.source)
+    return replace(
+        entry, analysis=analysis, classification=classification, figures=Figures.of(analysis)
+    )
+
+
+def make_entry(
+    document: Mapping[str, Any],
+    *,
+    source: str | None,
+    options: MobilityOptions,
+    limits: Limits,
+) -> Entry:
+    """Validate, key and analyse a document: every value of its catalogue row."""
+    return analysed(keyed_entry(document, source=source, limits=limits), options)
+
+
+def where(source: str | None, position: Position) -> str:
+    """The ``source`` of an imported item: ``source#position``, or the position."""
+    return f"{source}#{position}" if source else str(position)
+
+
+Prepared = list[tuple[Position, Entry | Failure]]
+Batch = Sequence[tuple[Position, Any]]
+
+
+def prepare_batch(
+    batch: Sequence[tuple[Position, Any]],
+    source: str | None,
+    options: MobilityOptions,
+    limits: Limits,
+    validate_only: bool = False,
+) -> Prepared:
+    """Each item of a batch made an entry (without the design, which a worker
+    process would have to send back), or the :class:`Failure` that stopped it.
+    ``validate_only``: validate the documents only (an all-or-nothing import that
+    already failed); the valid items are then left out."""
+    out: Prepared = []
+    for position, document in batch:
+        at = where(source, position)
+        try:
+            if validate_only:
+                load_design(document, limits=limits, source=at)
+                continue
+            entry = make_entry(document, source=at, options=options, limits=limits)
+        except ManipcatError as exc:
+            out.append((position, Failure.of(exc)))
+            continue
+        out.append((position, replace(entry, design_=None)))
+    return out
+
+
+def _leave_with_parent() -> None:
+    """In a worker: exit as soon as the process that started the pool is gone (a
+    server killed with SIGKILL leaves no idle workers behind)."""
+    parent = multiprocessing.parent_process()
+    if parent is None:
+        return
+
+    def watch() -> None:
+        multiprocessing.connection.wait([parent.sentinel])
+        os._exit(0)
+
+    threading.Thread(target=watch, name="manipcat-parent-watch", daemon=True).start()
+
+
+def pool_size(workers: int | None) -> int:
+    """The processes of a :class:`Preparer`: ``workers``, or one a core (at least 1)."""
+    if workers is None:
+        try:
+            return max(1, len(os.sched_getaffinity(0)))
+        except AttributeError:  # not on Linux
+            return max(1, os.cpu_count() or 1)
+    if workers < 1:
+        raise ValueError("workers must be at least 1")
+    return workers
+
+
+class Preparer:
+    """Prepares the batches of an import (:func:`prepare_batch`), in order.
+
+    With one worker the batches are prepared in the calling thread. With more, in
+    a pool of that many processes (started on the first batch, with ``spawn``:
+    the server's threads are not copied), which prepares up to ``ahead`` batches
+    beyond the one being written. The pool is the machine's CPU: an import that
+    holds it keeps other imports waiting for their batches, not failing.
+    """
+
+    def __init__(self, workers: int | None = None, *, ahead: int | None = None) -> None:
+        self.workers = pool_size(workers)
+        self.ahead = ahead if ahead is not None else 2 * self.workers
+        self._pool: ProcessPoolExecutor | None = None
+
+    def _executor(self) -> ProcessPoolExecutor:
+        if self._pool is None:
+            context = multiprocessing.get_context("spawn")
+            self._pool = ProcessPoolExecutor(
+                self.workers, mp_context=context, initializer=_leave_with_parent
+            )
+        return self._pool
+
+    def map(
+        self,
+        batches: Iterable[Batch],
+        source: str | None,
+        options: MobilityOptions,
+        limits: Limits,
+        *,
+        validate_only: Callable[[], bool] | None = None,
+    ) -> Iterator[tuple[Batch, Prepared]]:
+        """Each batch with its prepared items, in the order of ``batches``.
+
+        ``validate_only()``, asked as each batch is sent, says whether to validate
+        it only. A single batch is prepared in the calling thread (no pool is
+        started for a small import). When reading ``batches`` raises, the batches
+        read before are handed out first, then the error is raised.
+        """
+        stop = validate_only or (lambda: False)
+        iterator = iter(batches)
+        first = next(iterator, None)
+        if first is None:
+            return
+        if self.workers == 1:
+            for batch in itertools.chain([first], iterator):
+                yield batch, prepare_batch(batch, source, options, limits, stop())
+            return
+        try:
+            second = next(iterator, None)
+        except BaseException:
+            yield first, prepare_batch(first, source, options, limits, stop())
+            raise
+        if second is None:
+            yield first, prepare_batch(first, source, options, limits, stop())
+            return
+        pool = self._executor()
+        queue: deque[tuple[Batch, Future[Prepared]]] = deque()
+
+        def send(batch: Batch) -> None:
+            future = pool.submit(prepare_batch, batch, source, options, limits, stop())
+            queue.append((batch, future))
+
+        try:
+            send(first)
+            send(second)
+            try:
+                for batch in iterator:
+                    while len(queue) > self.ahead:
+                        done, future = queue.popleft()
+                        yield done, future.result()
+                    send(batch)
+            finally:  # the batches read before an unreadable item are still handed out
+                while queue:
+                    done, future = queue.popleft()
+                    yield done, future.result()
+        finally:
+            for _, future in queue:
+                future.cancel()
+
+    def close(self) -> None:
+        """Stop the pool (the next import starts another)."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+
+def row_values(entry: Entry) -> dict[str, Any]:
+    """The column values of an analysed entry's catalogue row
+    (:data:`catalog.store.repository.ROW_COLUMNS`)."""
+    if entry.analysis is None or entry.figures is None:
+        raise ValueError(f"{entry.name}: an entry is stored once analysed")
+    keys = entry.keys
+    return {
+        "name": entry.name,
+        "document": entry.document,
+        "canonical": entry.canonical,
+        "content_hash": entry.content_hash,
+        "composition_key": keys["composition"],
+        "composition_unactuated_key": keys["composition_unactuated"],
+        "topology_key": keys["topology"],
+        "key_algorithm": keys["algorithm"],
+        "analysis": entry.analysis,
+        "classification": entry.classification,
+        **asdict(entry.figures),
+        "has_geometry": entry.has_geometry,
+        "forms": {
+            name: {"key": form.key, "order": list(form.order)} for name, form in entry.forms.items()
+        },
+        "search_text": entry.search_text,
+        "source": entry.source,
+    }
