@@ -281,10 +281,10 @@ def search_figures(queries: int) -> None:
 
     from sqlalchemy import update
 
+    from catalog.catalogue import Catalogue
     from catalog.io.serroblib import read_tables, row_to_document
     from catalog.kinematics.motion import MobilityOptions
     from catalog.resources import serroblib_dir
-    from catalog.catalogue import Catalogue
     from catalog.store import Repository, make_engine, upgrade
     from catalog.store.models import DesignRow
 

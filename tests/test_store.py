@@ -743,3 +743,24 @@ def test_a_catalogue_keyed_by_another_algorithm_is_refused_until_rekeyed(
     assert stale.rekey() == 1
     assert stale.store.get(ident).key_algorithm == KEY_ALGORITHM
     assert [record.id for record, _ in stale.find(query)] == [ident]
+
+
+def test_a_row_stored_before_the_forms_were_kept_is_found_and_rekeyed(
+    repo: Catalogue, scratch_engine: Engine
+) -> None:
+    """Revision 0003 leaves the forms of older rows null: a search derives them from
+    the design (the same mapping), and ``rekey`` stores them."""
+    doc = seed_document("gough_stewart_6ups")
+    ident = repo.add(doc).id
+    query = load_design(relabelled(doc))
+    ((found, mapping),) = repo.find(query)
+    with scratch_engine.begin() as connection:
+        connection.execute(update(DesignRow).where(DesignRow.id == ident).values(forms=None))
+    assert repo.store.get(ident).forms is None
+    ((again, derived),) = repo.find(query)
+    assert (found.id, again.id) == (ident, ident)
+    assert derived == mapping
+    assert len(mapping.joints) == 18  # six U, six P, six S
+    assert repo.rekey() == 1
+    assert repo.store.get(ident).forms is not None
+    assert repo.find(query)[0][1] == mapping

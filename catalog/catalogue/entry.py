@@ -111,23 +111,6 @@ class Entry:
             return self.design_
         return load_design(json.loads(self.canonical), limits=STORED_LIMITS, source=self.source)
 
-    def as_json(self) -> dict[str, Any]:
-        """The entry as JSON-ready data (the design left out); :meth:`from_json` reads it."""
-        data = asdict(replace(self, design_=None))
-        del data["design_"]
-        return data
-
-    @classmethod
-    def from_json(cls, data: Mapping[str, Any]) -> Entry:
-        values = dict(data)
-        values["forms"] = {
-            name: LevelForm(form["key"], tuple(form["order"]))
-            for name, form in values["forms"].items()
-        }
-        if values.get("figures") is not None:
-            values["figures"] = Figures(**values["figures"])
-        return cls(**values)
-
 
 @dataclass(frozen=True)
 class Failure:
