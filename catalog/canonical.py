@@ -52,6 +52,8 @@ import json
 from collections import deque
 from collections.abc import Hashable, Iterable
 from dataclasses import dataclass
+from functools import lru_cache
+from json.encoder import encode_basestring
 from typing import Any
 
 import networkx as nx
@@ -131,6 +133,11 @@ def _json(value: Any) -> str:
         return json.dumps(repr(value), ensure_ascii=False)
 
 
+#: the JSON text of text labels (the usual kind), across graphs; cleared when full
+_TEXT_OF_STR: dict[str, str] = {}
+_TEXT_OF_STR_MAX = 4096
+
+
 class _Texts:
     """The JSON text of label values, each distinct value (by type and value) written once."""
 
@@ -138,6 +145,13 @@ class _Texts:
         self._seen: dict[tuple[type, Any], str] = {}
 
     def __call__(self, value: Any) -> str:
+        if type(value) is str:  # what json.dumps writes for a text, whatever its options
+            text = _TEXT_OF_STR.get(value)
+            if text is None:
+                if len(_TEXT_OF_STR) >= _TEXT_OF_STR_MAX:
+                    _TEXT_OF_STR.clear()
+                text = _TEXT_OF_STR[value] = encode_basestring(value)
+            return text
         key = (type(value), value)
         try:
             text = self._seen.get(key)
@@ -146,6 +160,28 @@ class _Texts:
         if text is None:
             text = self._seen[key] = _json(value)
         return text
+
+
+def _edges(
+    graph: nx.Graph, index: dict[Hashable, int], label: str | None
+) -> list[tuple[int, int, Any]]:
+    """``(u, v, value of label)`` of each edge of ``graph.edges(data=label)`` (the value
+    None without a label), in its order, the nodes by their ``index``; read off the
+    adjacency of a plain ``nx.Graph`` without the views."""
+    if type(graph) is not nx.Graph:
+        if label is None:
+            return [(index[u], index[v], None) for u, v in graph.edges]
+        return [(index[u], index[v], value) for u, v, value in graph.edges(data=label)]
+    out: list[tuple[int, int, Any]] = []
+    seen: set[int] = set()
+    for u, neighbours in graph._adj.items():
+        i = index[u]
+        for v, data in neighbours.items():
+            k = index[v]
+            if k not in seen:
+                out.append((i, k, data.get(label) if label is not None else None))
+        seen.add(i)
+    return out
 
 
 @dataclass
@@ -168,19 +204,27 @@ class _Prepared:
     @classmethod
     def of(cls, graph: nx.Graph, node_label: str | None, edge_label: str | None) -> _Prepared:
         text = _Texts()
-        nodes = list(graph.nodes)
+        nodes = list(graph._node) if type(graph) is nx.Graph else list(graph.nodes)
         n = len(nodes)
         index = {v: i for i, v in enumerate(nodes)}
         if node_label is None:
             node_text = ["null"] * n
+        elif type(graph) is nx.Graph:  # graph.nodes(data=node_label), without the view
+            values = [data.get(node_label) for data in graph._node.values()]
+            known = _TEXT_OF_STR.get  # what text() returns for a text it has written
+            node_text = [(known(x) or text(x)) if type(x) is str else text(x) for x in values]
         else:
             node_text = [text(value) for _, value in graph.nodes(data=node_label)]
         pairs: dict[tuple[int, int], list[str]] = {}
         loops: dict[int, list[str]] = {}
-        edge_iter = graph.edges(data=edge_label) if edge_label is not None else graph.edges
-        for edge in edge_iter:
-            u, v = index[edge[0]], index[edge[1]]
-            label = text(edge[2]) if edge_label is not None else "null"
+        known = _TEXT_OF_STR.get
+        for u, v, value in _edges(graph, index, edge_label):
+            if edge_label is None:
+                label = "null"
+            elif type(value) is str:
+                label = known(value) or text(value)
+            else:
+                label = text(value)
             if u == v:
                 loops.setdefault(u, []).append(label)
                 continue
@@ -256,23 +300,33 @@ class _Prepared:
         counts = [0] * len(self.node_table)
         for c in self.colour:
             counts[c] += 1
-        head = json.dumps(
-            {
-                "nodes": [
-                    [t, list(loops), k]
-                    for (t, loops), k in zip(self.node_table, counts, strict=True)
-                ],
-                "edges": [list(t) for t in self.edge_table],
-            },
-            ensure_ascii=False,
-            separators=(",", ":"),
-        )
+        head = _head(tuple(self.node_table), tuple(counts), tuple(self.edge_table))
         body = []
         for code in self.codes(order):
             pair, rank = divmod(code, labels)
             a, b = divmod(pair, n)
             body.append(f"{a}-{b}:{rank}")
         return f"{CERTIFICATE_FORMAT}|{n}|{len(self.edges)}|{head}|{' '.join(body)}"
+
+
+@lru_cache(maxsize=4096)
+def _head(
+    node_table: tuple[tuple[str, tuple[str, ...]], ...],
+    counts: tuple[int, ...],
+    edge_table: tuple[tuple[str, ...], ...],
+) -> str:
+    """The labels part of a certificate (:meth:`_Prepared.certificate`): many graphs
+    share one (the same labels, as many times)."""
+    return json.dumps(
+        {
+            "nodes": [
+                [t, list(loops), k] for (t, loops), k in zip(node_table, counts, strict=True)
+            ],
+            "edges": [list(t) for t in edge_table],
+        },
+        ensure_ascii=False,
+        separators=(",", ":"),
+    )
 
 
 # --- partitions and refinement ----------------------------------------------------------

@@ -117,9 +117,13 @@ def _check_magnitude(x: float, info: ValidationInfo) -> float:
 def _check_vector(
     v: tuple[float, float, float], info: ValidationInfo
 ) -> tuple[float, float, float]:
+    bound = _limits_of(info).max_magnitude
+    x, y, z = v
+    if abs(x) <= bound and abs(y) <= bound and abs(z) <= bound and bound < math.inf:
+        # every component finite and within the bound: what the checks below pass
+        return (0.0 if x == 0.0 else x, 0.0 if y == 0.0 else y, 0.0 if z == 0.0 else z)
     if not all(math.isfinite(c) for c in v):
         raise ValueError("every component must be a finite number")
-    bound = _limits_of(info).max_magnitude
     for c in v:
         if abs(c) > bound:
             raise ValueError(
@@ -175,6 +179,18 @@ class Axis(_Strict):
 
     direction: Direction
     point: Point | None = None
+
+
+#: the geometry fields each joint type takes
+_GEOMETRY_FIELDS: dict[JointType, frozenset[str]] = {
+    JointType.R: frozenset({"axis"}),
+    JointType.P: frozenset({"axis"}),
+    JointType.H: frozenset({"axis", "pitch"}),
+    JointType.C: frozenset({"axis"}),
+    JointType.U: frozenset({"axes"}),
+    JointType.S: frozenset({"centre"}),
+    JointType.E: frozenset({"normal", "point"}),
+}
 
 
 class _JointBody(_Strict):
@@ -255,18 +271,10 @@ class _JointBody(_Strict):
     def geometry_problems(self) -> list[Problem]:
         """Fields this joint's type does not take, or takes incompletely (relative paths)."""
         t = self.type
-        allowed = {
-            JointType.R: {"axis"},
-            JointType.P: {"axis"},
-            JointType.H: {"axis", "pitch"},
-            JointType.C: {"axis"},
-            JointType.U: {"axes"},
-            JointType.S: {"centre"},
-            JointType.E: {"normal", "point"},
-        }[t]
+        allowed = _GEOMETRY_FIELDS[t]
         problems: list[Problem] = []
         for name in ("axis", "axes", "centre", "pitch", "normal", "point"):
-            if getattr(self, name) is not None and name not in allowed:
+            if name not in allowed and getattr(self, name) is not None:
                 problems.append(Problem(name, f"a {t.value} joint takes no {name!r}"))
         if not self.has_geometry:
             return problems
@@ -510,12 +518,13 @@ class Document(_Strict):
 
 @dataclass
 class Derived:
-    """What the topology modules derive from one immutable design, each once: the
-    model (the document) and its data (these) kept apart, typed."""
+    """What the modules derive from one immutable design, each once: the model (the
+    document) and its data (these) kept apart, typed."""
 
     annotations: Annotations | None = None  # topology.constraints.annotate
     composition: Composition | None = None  # topology.graph.composition
     motion_space: MotionSpace | None = None  # topology.space.motion_space
+    canonical: str | None = None  # canonical_json
 
 
 class Design(_Strict):
@@ -693,6 +702,19 @@ def _integer_size(value: int) -> int:
     return int(value.bit_length() * 0.30103) + 2  # the digits, without converting
 
 
+#: texts seen to need no escape and to be ASCII (one byte a character as JSON): keys
+#: and short values recur from document to document; cleared when full
+_PLAIN: set[str] = set()
+_PLAIN_MAX = 4096
+
+
+def _remember_plain(text: str) -> None:
+    if len(text) <= 64:
+        if len(_PLAIN) >= _PLAIN_MAX:
+            _PLAIN.clear()
+        _PLAIN.add(text)
+
+
 def check_document_value(
     data: Any, *, limits: Limits = DEFAULT_LIMITS, source: str | None = None
 ) -> None:
@@ -728,6 +750,7 @@ def check_document_value(
         )
 
     size = 0
+    plain = _PLAIN
     # open containers: (their items, whether they are a mapping's, their path); the
     # first holds the document itself, under no key
     stack: list[tuple[Iterator[tuple[Any, Any]], bool, _Path]] = [
@@ -737,9 +760,12 @@ def check_document_value(
         items, mapping, parent = stack[-1]
         for key, value in items:
             if mapping:
-                if isinstance(key, str):
+                if type(key) is str and key in plain:
+                    size += len(key) + 2
+                elif isinstance(key, str):
                     if _SPECIAL.search(key) is None and key.isascii():
                         size += len(key) + 2
+                        _remember_plain(key)
                     else:
                         size += _text_size(key)
                         wrong = text_problem(key)
@@ -750,9 +776,24 @@ def check_document_value(
                     key = repr(key)
                     size += len(key) + 2
                     problem((parent, key), wrong)
-            if isinstance(value, str):
+            kind = type(value)
+            container = False
+            if kind is float:  # the usual kinds first, by type: the same as below
+                if math.isfinite(value):
+                    size += len(repr(value))
+                else:
+                    size += 4
+                    problem(
+                        parent if key is None else (parent, key), f"{value} is not a finite number"
+                    )
+            elif kind is str and value in plain:
+                size += len(value) + 2
+            elif kind is dict or kind is list:
+                container = True
+            elif isinstance(value, str):
                 if _SPECIAL.search(value) is None and value.isascii():
                     size += len(value) + 2
+                    _remember_plain(value)
                 else:
                     size += _text_size(value)
                     wrong = text_problem(value)
@@ -773,6 +814,15 @@ def check_document_value(
                         parent if key is None else (parent, key), f"{value} is not a finite number"
                     )
             elif isinstance(value, Mapping | list | tuple):
+                container = True
+            elif isinstance(value, datetime.date | datetime.time):
+                size += len(value.isoformat()) + 2
+            else:
+                problem(
+                    parent if key is None else (parent, key),
+                    f"a {type(value).__name__} is not a value of a document",
+                )
+            if container:
                 path = parent if key is None else (parent, key)
                 if len(stack) > max_depth:
                     field = _path_text(path)
@@ -781,7 +831,7 @@ def check_document_value(
                         [Problem(field, f"nested deeper than the limit of {max_depth} levels")],
                     )
                 # brackets, commas and colons
-                if isinstance(value, Mapping):
+                if kind is dict or (kind is not list and isinstance(value, Mapping)):
                     size += max(2, 1 + 2 * len(value))
                     stack.append((iter(value.items()), True, path))
                 else:
@@ -790,13 +840,6 @@ def check_document_value(
                 if size > budget:
                     raise too_large(path)
                 break  # into the container just opened
-            elif isinstance(value, datetime.date | datetime.time):
-                size += len(value.isoformat()) + 2
-            else:
-                problem(
-                    parent if key is None else (parent, key),
-                    f"a {type(value).__name__} is not a value of a document",
-                )
             if size > budget:
                 raise too_large(parent if key is None else (parent, key))
         else:
@@ -1016,11 +1059,13 @@ def parse_design(
         raise DesignError(problems_from_pydantic(exc), source) from None
 
     problems: list[Problem] = []
+    joints: list[Joint] = []
+    joint_dicts: list[dict[str, Any]] = []
     if doc.joints is not None:
         base = doc.base or "base"
         ee = doc.end_effector
-        joint_dicts = [j.model_dump(exclude_none=True) for j in doc.joints]
-        paths = [f"joints[{i}]" for i in range(len(joint_dicts))]
+        joints = list(doc.joints)  # validated already, under the same limits
+        paths = [f"joints[{i}]" for i in range(len(joints))]
     elif doc.legs is not None:
         base = doc.base or "base"
         ee = doc.end_effector or "ee"
@@ -1035,8 +1080,8 @@ def parse_design(
             raise DesignError([Problem("notation", str(exc))], source) from None
         paths = ["notation"] * len(joint_dicts)
 
-    joints: list[Joint] = []
-    for body, path in zip(joint_dicts, paths, strict=True):
+    # the expanded forms' joints, each validated as a joint of the design
+    for body, path in zip(joint_dicts, paths if doc.joints is None else (), strict=True):
         try:
             joints.append(Joint.model_validate(body, context=context))
         except PydanticValidationError as exc:  # a rotated copy can still fail a check
@@ -1161,7 +1206,11 @@ def _build_links(
                 Problem("end_effector", f"the end-effector {ee!r} is not coupled by any joint")
             )
 
-    if joints and not any(p.field.endswith(".links") for p in problems):
+    if (
+        joints
+        and not any(p.field.endswith(".links") for p in problems)
+        and not _connected(used, joints)
+    ):
         graph: nx.Graph = nx.Graph()
         graph.add_nodes_from(used)
         graph.add_edges_from(j.links for j in joints)
@@ -1178,6 +1227,24 @@ def _build_links(
     if not joints:
         problems.append(Problem("joints", "a design needs at least one joint"))
     return links
+
+
+def _connected(links: Mapping[str, None], joints: Sequence[Joint]) -> bool:
+    """Whether the joints join every link of ``links`` (not empty) into one piece."""
+    neighbours: dict[str, list[str]] = {lid: [] for lid in links}
+    for joint in joints:
+        a, b = joint.links
+        neighbours[a].append(b)
+        neighbours[b].append(a)
+    start = next(iter(neighbours))
+    seen = {start}
+    todo = [start]
+    while todo:
+        for other in neighbours[todo.pop()]:
+            if other not in seen:
+                seen.add(other)
+                todo.append(other)
+    return len(seen) == len(neighbours)
 
 
 def _universal_joint_problems(design: Design, paths: list[str]) -> list[Problem]:
@@ -1280,14 +1347,20 @@ def design_dict(design: Design) -> dict[str, Any]:
 
 
 def canonical_json(design: Design) -> str:
-    """The design's canonical JSON: sorted keys, no white space, floats for numbers."""
-    return json.dumps(
-        design_dict(design),
-        sort_keys=True,
-        separators=(",", ":"),
-        ensure_ascii=False,
-        allow_nan=False,
-    )
+    """The design's canonical JSON: sorted keys, no white space, floats for numbers.
+
+    Written once per design and kept with it (``design.derived``): a design is immutable.
+    """
+    derived = design.derived
+    if derived.canonical is None:
+        derived.canonical = json.dumps(
+            design_dict(design),
+            sort_keys=True,
+            separators=(",", ":"),
+            ensure_ascii=False,
+            allow_nan=False,
+        )
+    return derived.canonical
 
 
 def content_hash(design: Design) -> str:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import itertools
+import json
 import random
 import time
 from collections.abc import Hashable, Mapping
@@ -396,6 +397,39 @@ def test_labels_are_compared_by_their_json_text():
     bare.add_node(0)  # no label: the label None
     assert single(None) == canonical_form(bare).key
     assert single(("a", 1)) == single(["a", 1])
+
+
+class _Viewed(nx.Graph):  # type: ignore[misc]
+    """A graph class of its own: read through networkx's views, not its adjacency."""
+
+
+def test_a_plain_graph_reads_as_its_views_say():
+    labels: list[object] = ["link:base", 'quote " and \\', "é", "tab\there", 3, None, ("a", 1)]
+
+    def build(kind: type[nx.Graph]) -> nx.Graph:
+        g = kind()
+        for i, label in enumerate(labels):
+            g.add_node(("n", i), label=label)
+        g.add_node(("n", len(labels)))  # no label
+        for i in range(len(labels)):
+            g.add_edge(("n", i), ("n", (i * 3 + 1) % (len(labels) + 1)), label=["", "x"][i % 2])
+        g.add_edge(("n", 2), ("n", 2), label="loop")
+        g.add_edge(("n", 0), ("n", 5))  # no label
+        return g
+
+    plain, viewed = canonical_form(build(nx.Graph)), canonical_form(build(_Viewed))
+    assert (plain.key, plain.certificate, plain.order) == (
+        viewed.key,
+        viewed.certificate,
+        viewed.order,
+    )
+    for text in labels[1:4]:  # each label as json.dumps writes it (no escape to ASCII)
+        label = json.dumps(text, ensure_ascii=False)
+        assert json.dumps(label, ensure_ascii=False) in plain.certificate
+    for node_label, edge_label in [(None, "label"), ("label", None), (None, None)]:
+        a = canonical_form(build(nx.Graph), node_label=node_label, edge_label=edge_label)
+        b = canonical_form(build(_Viewed), node_label=node_label, edge_label=edge_label)
+        assert (a.certificate, a.order) == (b.certificate, b.order)
 
 
 def test_labels_can_be_ignored():

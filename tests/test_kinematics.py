@@ -14,7 +14,14 @@ from catalog.errors import LimitExceededError, TimeBudgetExceededError
 from catalog.io.documents import load_design
 from catalog.kinematics import lie
 from catalog.kinematics.mechanism import build_mechanism
-from catalog.kinematics.mobility import body_motions, closure_residual, follow_motion, state
+from catalog.kinematics.mobility import (
+    body_motions,
+    closure_residual,
+    follow_motion,
+    nullities,
+    state,
+    states,
+)
 from catalog.kinematics.motion import MobilityOptions, analyze_mobility
 from catalog.kinematics.unified import leg_model, leg_pose, link_transform, structure_residual
 
@@ -211,6 +218,56 @@ def test_generic_spatial_four_bar_cannot_move():
     assert m.grubler == -2
     assert m.overconstraint == 2
     assert m.locked == ["J1", "J2", "J3", "J4"]
+
+
+def test_twist_parts_taken_apart_once_give_the_poses_of_the_twists():
+    rng = np.random.default_rng(11)
+    omega = rng.normal(size=(7, 3))
+    omega[[1, 4]] = 0.0  # two translations
+    twists = np.concatenate([omega, rng.normal(size=(7, 3))], axis=1)
+    q = rng.normal(size=(4, 7))
+    q[1] *= 1e-7  # inside the series forms for every revolute twist
+    q[2, ::2] *= 1e-7  # some inside, some not
+    parts = lie.twist_parts(twists)
+    poses = lie.exp_parts(parts, q)
+    assert np.array_equal(poses, lie.exp_twist(twists, q))
+    chosen = np.array([5, 1, 3])
+    assert np.array_equal(
+        lie.exp_parts(parts.take(chosen), q[:, chosen]), lie.exp_twist(twists[chosen], q[:, chosen])
+    )
+    # against Rodrigues' formula: a rotation by w q about the line, a slide for w = 0
+    for k, j in [(0, 0), (2, 1), (3, 6)]:
+        w = float(np.linalg.norm(omega[j]))
+        if w == 0.0:
+            expected = np.eye(4)
+            expected[:3, 3] = twists[j, 3:] * q[k, j]
+        else:
+            n, v = omega[j] / w, twists[j, 3:]
+            R = rodrigues(n, w * q[k, j])
+            p = np.cross(n, v) / w  # the point of the line nearest the origin (|m| = 1 / w)
+            expected = np.eye(4)
+            expected[:3, :3] = R
+            expected[:3, 3] = p - R @ p + n * float(n @ v) * q[k, j]
+        assert np.allclose(poses[k, j], expected, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("closed", [True, False])
+def test_nullities_are_the_dof_of_the_states(closed: bool):
+    rng = np.random.default_rng(5)
+    design = load_design(PLANAR if closed else serial_design(rng, 5))
+    mech = build_mechanism(design)
+    q = rng.normal(size=(6, mech.n_axes)) * 0.2
+    q[2] = 0.0
+    found = states(mech, q)
+    dofs = [s.dof for s in found]
+    assert dofs == ([1] * 6 if closed else [mech.n_axes] * 6)
+    assert nullities(mech, q) == dofs
+    assert nullities(mech, np.zeros((2, mech.n_axes))) == dofs[2:3] * 2
+    # the stacked states are those taken one at a time
+    for k, stacked in enumerate(found):
+        alone = state(mech, q[k])
+        for field in ("q", "D", "twists", "null", "ee_twists"):
+            assert np.array_equal(getattr(stacked, field), getattr(alone, field)), field
 
 
 def test_serial_planar_two_r_arm():

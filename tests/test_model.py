@@ -1132,6 +1132,23 @@ def test_negative_zero_gives_the_same_bytes() -> None:
     assert "-0.0" not in text
 
 
+def test_canonical_json_is_written_once_per_design() -> None:
+    design = parse_design(four_bar())
+    text = canonical_json(design)
+    assert text == json.dumps(
+        design.model_dump(mode="json", exclude_none=True),
+        sort_keys=True,
+        separators=(",", ":"),
+        ensure_ascii=False,
+        allow_nan=False,
+    )
+    assert canonical_json(design) is text  # kept with the (immutable) design
+    assert content_hash(design) == hashlib.sha256(text.encode("utf-8")).hexdigest()
+    again = parse_design(four_bar())
+    assert canonical_json(again) == text
+    assert again.derived is not design.derived
+
+
 def test_legs_form_and_explicit_form_give_the_same_bytes() -> None:
     legs = {
         "name": "two RS legs",

@@ -18,6 +18,7 @@ where the docstring says so.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -58,14 +59,35 @@ def _over_w(
     w_ = np.asarray(w, dtype=np.float64)
     q_ = np.asarray(q, dtype=np.float64)
     x = w_ * q_
-    small = np.abs(x) < _SERIES
-    if small.all():
-        return np.asarray(q_ * series(x))
-    if not small.any():
-        return np.asarray(exact(x) / w_)
-    safe_w = np.where(small, 1.0, w_)
-    result: FloatArray = np.where(small, q_ * series(x), exact(x) / safe_w)
-    return result
+    return _Near(w_, q_, x)(exact, series)
+
+
+class _Near:
+    """Where ``|wq|`` is below ``_SERIES``, for the forms of :func:`_over_w` at one
+    ``w``, ``q`` and ``x = w q``: read once, for every form asked."""
+
+    def __init__(self, w: FloatArray, q: FloatArray, x: FloatArray) -> None:
+        self.w, self.q, self.x = w, q, x
+        self.small = np.abs(x) < _SERIES
+        self.all = bool(self.small.all())
+        self.any = self.all or bool(self.small.any())
+        self.safe_w: FloatArray | None = None
+
+    def __call__(
+        self,
+        exact: Callable[[FloatArray], FloatArray],
+        series: Callable[[FloatArray], FloatArray],
+    ) -> FloatArray:
+        """``exact(x) / w``, and ``q * series(x)`` where ``x`` is small."""
+        x = self.x
+        if self.all:
+            return np.asarray(self.q * series(x))
+        if not self.any:
+            return np.asarray(exact(x) / self.w)
+        if self.safe_w is None:
+            self.safe_w = np.where(self.small, 1.0, self.w)
+        result: FloatArray = np.where(self.small, self.q * series(x), exact(x) / self.safe_w)
+        return result
 
 
 def sin_over(w: ArrayLike, q: ArrayLike) -> FloatArray:
@@ -73,18 +95,58 @@ def sin_over(w: ArrayLike, q: ArrayLike) -> FloatArray:
     return _over_w(w, q, np.sin, lambda x: 1.0 - x * x / 6.0 + x**4 / 120.0)
 
 
+def _versine(x: FloatArray) -> FloatArray:
+    out: FloatArray = 2.0 * np.sin(x / 2.0) ** 2
+    return out
+
+
+def _versine_series(x: FloatArray) -> FloatArray:
+    out: FloatArray = x / 2.0 - x**3 / 24.0 + x**5 / 720.0
+    return out
+
+
+def _excess(x: FloatArray) -> FloatArray:
+    out: FloatArray = x - np.sin(x)
+    return out
+
+
+def _excess_series(x: FloatArray) -> FloatArray:
+    out: FloatArray = x * x / 6.0 - x**4 / 120.0 + x**6 / 5040.0
+    return out
+
+
 def versine_over(w: ArrayLike, q: ArrayLike) -> FloatArray:
     """``(1 - cos(w q)) / w = 2 sin²(w q / 2) / w``, equal to 0 at ``w = 0``."""
-    return _over_w(
-        w, q, lambda x: 2.0 * np.sin(x / 2.0) ** 2, lambda x: x / 2.0 - x**3 / 24.0 + x**5 / 720.0
-    )
+    return _over_w(w, q, _versine, _versine_series)
 
 
 def excess_over(w: ArrayLike, q: ArrayLike) -> FloatArray:
     """``(w q - sin(w q)) / w``, equal to 0 at ``w = 0``."""
-    return _over_w(
-        w, q, lambda x: x - np.sin(x), lambda x: x * x / 6.0 - x**4 / 120.0 + x**6 / 5040.0
-    )
+    return _over_w(w, q, _excess, _excess_series)
+
+
+class TwistParts(NamedTuple):
+    """What :func:`exp_twist` reads of twists ``(..., 6)`` whatever ``q``: the twists,
+    ``w = |ω|`` ``(...)``, and ``K = [ω / w]×`` and ``K²`` ``(..., 3, 3)``."""
+
+    twist: FloatArray
+    w: FloatArray
+    K: FloatArray
+    K2: FloatArray
+
+    def take(self, index: NDArray[np.int64]) -> TwistParts:
+        """The parts of the twists at ``index`` (along the first axis)."""
+        return TwistParts(self.twist[index], self.w[index], self.K[index], self.K2[index])
+
+
+def twist_parts(twist: ArrayLike) -> TwistParts:
+    """:class:`TwistParts` of twists ``(..., 6)``, for :func:`exp_parts`."""
+    t = np.asarray(twist, dtype=np.float64)
+    omega = t[..., :3]
+    w = np.sqrt(np.add.reduce(omega * omega, axis=-1))  # np.linalg.norm(omega, axis=-1)
+    n = omega / np.where(w > 0.0, w, 1.0)[..., None]
+    K = skew(n)
+    return TwistParts(t, w, K, K @ K)
 
 
 def exp_twist(twist: ArrayLike, q: ArrayLike) -> FloatArray:
@@ -93,22 +155,25 @@ def exp_twist(twist: ArrayLike, q: ArrayLike) -> FloatArray:
     ``twist`` ``(..., 6)`` = ``[ω; v]`` with ``|ω| = w`` (any w ≥ 0, 0 for a
     translation), ``q`` ``(...)``. Returns ``(..., 4, 4)``. Exact at ``w = 0``.
     """
-    t = np.asarray(twist, dtype=np.float64)
+    return exp_parts(twist_parts(twist), q)
+
+
+def exp_parts(parts: TwistParts, q: ArrayLike) -> FloatArray:
+    """:func:`exp_twist` of the twists of ``parts`` (:func:`twist_parts`), the same
+    numbers: twists used at many ``q`` are taken apart once."""
+    t, w, K, K2 = parts
+    v = t[..., 3:]
     q_ = np.asarray(q, dtype=np.float64)
-    omega, v = t[..., :3], t[..., 3:]
-    w = np.sqrt(np.add.reduce(omega * omega, axis=-1))  # np.linalg.norm(omega, axis=-1)
-    n = omega / np.where(w > 0.0, w, 1.0)[..., None]
-    K = skew(n)
-    K2 = K @ K
     x = w * q_
     lead = x.shape
     out = np.zeros((*lead, 4, 4))
     R = out[..., :3, :3]
     np.add(_EYE3, np.sin(x)[..., None, None] * K, out=R)
     R += (1.0 - np.cos(x))[..., None, None] * K2
+    near = _Near(w, q_, x)
     V = q_[..., None, None] * _EYE3
-    V = V + versine_over(w, q_)[..., None, None] * K
-    V += excess_over(w, q_)[..., None, None] * K2
+    V = V + near(_versine, _versine_series)[..., None, None] * K
+    V += near(_excess, _excess_series)[..., None, None] * K2
     out[..., :3, 3] = np.einsum("...ij,...j->...i", V, v)
     out[..., 3, 3] = 1.0
     return out

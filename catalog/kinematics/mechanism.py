@@ -25,6 +25,7 @@ up to zero (the structure equations of eq. 34, for any graph).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from itertools import pairwise
 from typing import NamedTuple
 
@@ -33,6 +34,7 @@ from numpy.typing import NDArray
 
 from catalog import geometry
 from catalog.errors import DesignError, LimitExceededError, Problem
+from catalog.kinematics import lie
 from catalog.model import JOINT_FREEDOM, Design, Joint, JointType
 
 FloatArray = NDArray[np.float64]
@@ -79,6 +81,21 @@ class Mechanism:
     #: tree axes reaching them (``IntArray`` each), so that poses along the tree are one
     #: stacked product per level
     levels: tuple[tuple[IntArray, IntArray, IntArray], ...]
+
+    @cached_property
+    def twist_parts(self) -> lie.TwistParts:
+        """The parts of :attr:`twists` that every pose along the tree reads
+        (:func:`catalog.kinematics.lie.twist_parts`), taken apart once."""
+        return lie.twist_parts(self.twists)
+
+    @cached_property
+    def tree_levels(self) -> tuple[tuple[IntArray | int, IntArray | int, IntArray | int], ...]:
+        """:attr:`levels`, with a level of one body as plain indices (the same poses,
+        read as views rather than copies)."""
+        return tuple(
+            (int(b[0]), int(p[0]), int(a[0])) if len(b) == 1 else (b, p, a)
+            for b, p, a in self.levels
+        )
 
     @property
     def n_axes(self) -> int:
@@ -297,7 +314,7 @@ def _spanning_tree(n_bodies: int, base: int, tail: list[int], head: list[int]) -
     seen = [False] * n_bodies
     seen[base] = True
     order = [base]
-    paths = np.zeros((n_bodies, n_axes))
+    rows = [[0.0] * n_axes for _ in range(n_bodies)]  # the rows of ``paths``
     k = 0
     while k < len(order):  # order grows as the queue of the breadth-first search
         body = order[k]
@@ -313,9 +330,10 @@ def _spanning_tree(n_bodies: int, base: int, tail: list[int], head: list[int]) -
             parent_axis[other], parent_body[other], tree_sign[other] = j, body, sign
             axis_signs[j] = sign
             depth[other] = depth[body] + 1
-            paths[other] = paths[body]
-            paths[other, j] = sign
+            row = rows[other] = rows[body][:]
+            row[j] = sign
             order.append(other)
+    paths = np.array(rows, dtype=np.float64).reshape(n_bodies, n_axes)
     chords = [j for j in range(n_axes) if not in_tree[j]]
     if chords:
         loops = paths[[tail[j] for j in chords]] - paths[[head[j] for j in chords]]

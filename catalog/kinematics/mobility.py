@@ -16,6 +16,7 @@ order in which the document lists its joints).
 from __future__ import annotations
 
 import hashlib
+import math
 import time
 from dataclasses import dataclass
 from functools import lru_cache
@@ -44,9 +45,9 @@ def body_motions(mech: Mechanism, q: FloatArray) -> FloatArray:
     ``D_tail = D_head exp(-l q)`` where the tree runs from head to tail), one tree
     level at a time. Bodies not reached from the base keep the identity.
     """
-    steps = lie.exp_twist(mech.twists, q * mech.axis_signs)
+    steps = lie.exp_parts(mech.twist_parts, q * mech.axis_signs)
     D = np.broadcast_to(np.eye(4), (*q.shape[:-1], len(mech.bodies), 4, 4)).copy()
-    for bodies, parents, axes in mech.levels:
+    for bodies, parents, axes in mech.tree_levels:
         D[..., bodies, :, :] = D[..., parents, :, :] @ steps[..., axes, :, :]
     return D
 
@@ -80,7 +81,7 @@ def closure_residual(mech: Mechanism, q: FloatArray, D: FloatArray | None = None
         return np.zeros((*lead, 0))
     motions = body_motions(mech, q) if D is None else D
     chords = mech.chords
-    steps = lie.exp_twist(mech.twists[chords], q[..., chords])
+    steps = lie.exp_parts(mech.twist_parts.take(chords), q[..., chords])
     E = (
         motions[..., mech.tail[chords], :, :]
         @ steps
@@ -167,19 +168,39 @@ def states(mech: Mechanism, q: FloatArray) -> list[State]:
     else:
         D = body_motions(mech, q)
         tw = current_twists(mech, D)
-    J = closure_jacobian(mech, tw)
-    out = []
-    if J.shape[-2] == 0:
-        nulls = [np.eye(mech.n_axes)] * q.shape[0]
+    K = q.shape[0]
+    # the null spaces, and all of them at once (the same matrices) when they have one size
+    stacked: FloatArray | None
+    if mech.n_loops == 0:  # no closure equation: every direction is free
+        eye = np.eye(mech.n_axes)
+        nulls, stacked = [eye] * K, eye
     else:
-        _, s, vt = np.linalg.svd(J)
-        ranks = linalg.count(s)
-        nulls = [vt[k, int(ranks[k]) :].T for k in range(q.shape[0])]
-    path = mech.paths[mech.ee] if mech.ee is not None else None
-    for k, N in enumerate(nulls):
-        ee = np.zeros((6, N.shape[1])) if path is None else (path[:, None] * tw[k]).T @ N
-        out.append(State(q[k], D[k], tw[k], N, ee))
-    return out
+        _, s, vt = np.linalg.svd(closure_jacobian(mech, tw))
+        ranks = linalg.count(s).tolist()
+        nulls = [vt[k, int(ranks[k]) :].T for k in range(K)]
+        r = int(ranks[0]) if K else 0
+        stacked = np.swapaxes(vt[:, r:, :], -1, -2) if ranks.count(r) == K else None
+    if mech.ee is None:
+        ees = [np.zeros((6, N.shape[1])) for N in nulls]
+    else:
+        # each (path * twists)ᵀ @ null, the products one stacked matmul when they can be
+        A = np.swapaxes(mech.paths[mech.ee][:, None] * tw, -1, -2)
+        ees = list(A @ stacked) if stacked is not None else [A[k] @ N for k, N in enumerate(nulls)]
+    return [
+        State(q[k], D[k], tw[k], N, ee) for k, (N, ee) in enumerate(zip(nulls, ees, strict=True))
+    ]
+
+
+def nullities(mech: Mechanism, q: FloatArray) -> list[int]:
+    """The :attr:`State.dof` of :func:`states` at each row of ``q`` ``(K, J)``, the same
+    numbers, without the states' other fields."""
+    if mech.n_loops == 0:
+        return [mech.n_axes] * q.shape[0]
+    if not q.any():
+        return [st.dof for st in states(mech, q)]
+    tw = current_twists(mech, body_motions(mech, q))
+    _, s, _ = np.linalg.svd(closure_jacobian(mech, tw))
+    return [mech.n_axes - int(r) for r in linalg.count(s).tolist()]
 
 
 def state(mech: Mechanism, q: FloatArray) -> State:
@@ -246,14 +267,26 @@ def probe_directions(mech: Mechanism, count: int) -> FloatArray:
     its joints, and projecting them onto a null space does not depend on the basis
     the decomposition returned.
     """
-    return np.array([[_probe(name, k) for name in mech.names] for k in range(count)])
+    return np.array(_probe_rows(mech.names, count))
+
+
+@lru_cache(maxsize=1024)
+def _probe_rows(names: tuple[str, ...], count: int) -> tuple[tuple[float, ...], ...]:
+    return tuple(tuple(_probe(name, k) for name in names) for k in range(count))
+
+
+def row_norms(M: FloatArray) -> FloatArray:
+    """``np.linalg.norm(M, axis=1)`` of a matrix ``(r, c)``: the same numbers (the same
+    products and the same reduction), without its dispatch."""
+    out: FloatArray = np.sqrt(np.add.reduce(M * M, axis=1))
+    return out
 
 
 def _along(null: FloatArray, g: FloatArray) -> FloatArray | None:
     """The unit direction of ``g`` ``(J,)`` projected onto the span of ``null`` ``(J, d)``."""
     u = null @ (null.T @ g)
-    norm = float(np.linalg.norm(u))
-    return u / norm if norm > 1e-3 * float(np.linalg.norm(g)) else None
+    norm = math.sqrt(float(u.dot(u)))  # np.linalg.norm of a vector, without its checks
+    return u / norm if norm > 1e-3 * math.sqrt(float(g.dot(g))) else None
 
 
 def follow_motion(
@@ -296,14 +329,14 @@ def follow_motion(
     q_try = start.q + (h_of * L)[:, None] * np.array([u for _, _, u in trials])
     check_time()
     q_new, ok = project_many(mech, q_try)
-    moved = np.linalg.norm(q_new - start.q, axis=1)
+    moved = row_norms(q_new - start.q)
     ok &= moved >= 0.25 * h_of * L
     idx = np.flatnonzero(ok)
     if idx.size == 0:
         return FiniteMotion(0, ())
     check_time()
     reached = states(mech, q_new[idx])
-    correction = np.linalg.norm(q_new[idx] - q_try[idx], axis=1)
+    correction = row_norms(q_new[idx] - q_try[idx])
     kept_pairs: list[tuple[int, State]] = []
     for n, st, c in zip(idx.tolist(), reached, correction.tolist(), strict=True):
         if st.dof == d0 and c > 0.3 * h_of[n] * L:
@@ -320,9 +353,9 @@ def follow_motion(
         q2, ok2 = project_many(mech, np.array([q for _, _, q in further]))
         good = np.flatnonzero(ok2)
         if good.size:
-            again = states(mech, q2[good])
-            holds = {further[g][0] for g, st2 in zip(good.tolist(), again, strict=True)
-                     if st2.dof == further[g][1].dof}  # fmt: skip
+            again = nullities(mech, q2[good])
+            holds = {further[g][0] for g, dof2 in zip(good.tolist(), again, strict=True)
+                     if dof2 == further[g][1].dof}  # fmt: skip
     # in the order of the trials (step size, then probe)
     kept = [st for n, st in kept_pairs if st.dof == 0 or n in holds]
     if not kept:

@@ -10,6 +10,7 @@ actuation, and the six end-effector flags of SerRobLib's convention.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -26,6 +27,7 @@ from catalog.kinematics.mobility import (
     State,
     ee_point_twists,
     follow_motion,
+    row_norms,
     state,
     twist_rank,
     twist_ranks,
@@ -106,15 +108,20 @@ def _closed(mech: Mechanism, twists: FloatArray) -> bool:
         return True
     real = B.copy()
     real[:3] /= mech.scale  # back to physical twists for the bracket
-    for a in range(k):
-        for b in range(a + 1, k):
-            br = lie.bracket(real[:, a], real[:, b])
-            br[:3] *= mech.scale
-            br = br * mech.scale  # a bracket carries one more 1/length
-            residual = br - B @ (B.T @ br)
-            if float(np.linalg.norm(residual)) > MOTION_TOL * max(1.0, float(np.linalg.norm(br))):
-                return False
+    first, second = np.triu_indices(k, 1)  # the pairs a < b, in order
+    brackets = lie.bracket(real[:, first].T, real[:, second].T)  # (pairs, 6)
+    brackets[:, :3] *= mech.scale
+    brackets = brackets * mech.scale  # a bracket carries one more 1/length
+    for br in brackets:
+        residual = br - B @ (B.T @ br)
+        if _norm(residual) > MOTION_TOL * max(1.0, _norm(br)):
+            return False
     return True
+
+
+def _norm(v: FloatArray) -> float:
+    """``np.linalg.norm`` of a vector (the same number), without its dispatch."""
+    return math.sqrt(float(v.dot(v)))
 
 
 def _fixed_point(mech: Mechanism, twists: FloatArray) -> FloatArray | None:
@@ -164,7 +171,7 @@ def _qualifier(
             if axis is None:
                 if float(np.max(np.abs(R - np.eye(3)))) > MOTION_TOL:
                     return False
-            elif float(np.linalg.norm(R @ axis - axis)) > MOTION_TOL:
+            elif _norm(R @ axis - axis) > MOTION_TOL:
                 return False
         return True
 
@@ -191,8 +198,7 @@ def _qualifier(
             return {"type": "planar", "normal": _vec(_canonical_direction(axis))}
     centre = _fixed_point(mech, every) if dom == r else None
     if centre is not None and all(
-        float(np.linalg.norm(D[:3, :3] @ centre + D[:3, 3] - centre)) <= MOTION_TOL * L
-        for D in moved
+        _norm(D[:3, :3] @ centre + D[:3, 3] - centre) <= MOTION_TOL * L for D in moved
     ):
         return {"type": "spherical", "centre": _vec(centre + mech.origin)}
     if axis is not None:
@@ -300,7 +306,7 @@ def _flags(mech: Mechanism, twists: FloatArray) -> list[int]:
         return [0] * 6
     scaled = twists.copy()
     scaled[3:] *= mech.scale  # angular rows (here last) times L
-    norms = np.linalg.norm(scaled, axis=1)
+    norms = row_norms(scaled)
     cut = float(linalg.cutoff(np.array([float(np.max(norms))]), reference=1.0)[0])
     return [int(x > cut) for x in norms]
 
@@ -308,9 +314,11 @@ def _flags(mech: Mechanism, twists: FloatArray) -> list[int]:
 def _locked(mech: Mechanism, samples: tuple[State, ...]) -> list[str]:
     """Design joints none of whose axes moves along the finite motion."""
     moving = np.zeros(mech.n_axes, dtype=bool)
+    seen: list[FloatArray] = []  # states often share one null space (one array)
     for st in samples:
-        if st.null.size:
-            moving |= np.linalg.norm(st.null, axis=1) > MOTION_TOL
+        if st.null.size and not any(st.null is other for other in seen):
+            seen.append(st.null)
+            moving |= row_norms(st.null) > MOTION_TOL
     joint_moves: dict[str, bool] = {}
     for jid, moves in zip(mech.joints, moving.tolist(), strict=True):
         joint_moves[jid] = joint_moves.get(jid, False) or moves
