@@ -1,12 +1,17 @@
-"""Benchmark of the catalogue service. Run: ``python bench/service.py [--count N]``.
+"""Benchmark of the catalogue service. Run: ``python bench/service.py [--count N ...]``.
 
-Prints bulk-import throughput (designs per second, with analysis and keys) on
-SQLite and PostgreSQL, the peak memory of the import (resident set growth), and
-the latency of isomorphism queries through HTTP against the imported catalogue.
+Prints bulk-import throughput (designs per second, with analysis, canonical
+forms and classes) on SQLite and PostgreSQL, with and without the finite check,
+the peak resident memory of the importing process and of one import worker,
+and the latency of ``POST /isomorphism`` through HTTP against the imported
+catalogue: 100 of the imported designs and each seed five times (the slowest
+seeds are named). ``--workers`` sets the import's processes (default one a
+core); ``--count 1000 100000`` runs both sizes. Figures: docs/SERVICE.md,
+"Speed".
 
 The designs are decoded from serial topology codes (distinct topologies with a
-generic geometry), written to a JSON Lines file and imported from it, so that the
-import streams as it does for a user's file.
+generic geometry), written to a JSON Lines file and imported from it after the
+seeds, so that the import streams as it does for a user's file.
 
 ``python bench/service.py --list`` times the listing instead, on a SQLite
 catalogue of the seeds and the SerRobLib tables (1 267 designs): a page of 1 000

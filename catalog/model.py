@@ -778,7 +778,7 @@ def check_document_value(
                     problem((parent, key), wrong)
             kind = type(value)
             container = False
-            if kind is float:  # the usual kinds first, by type: the same as below
+            if isinstance(value, float):  # the usual kinds first
                 if math.isfinite(value):
                     size += len(repr(value))
                 else:
@@ -805,14 +805,6 @@ def check_document_value(
                 size += 5
             elif isinstance(value, int):
                 size += _integer_size(value)
-            elif isinstance(value, float):
-                if math.isfinite(value):
-                    size += len(repr(value))
-                else:
-                    size += 4
-                    problem(
-                        parent if key is None else (parent, key), f"{value} is not a finite number"
-                    )
             elif isinstance(value, Mapping | list | tuple):
                 container = True
             elif isinstance(value, datetime.date | datetime.time):
