@@ -63,3 +63,10 @@ MAX_DEPTH_CEILING = 200
 
 
 DEFAULT_LIMITS = Limits()
+
+
+#: the limits of a design read back from a catalogue: it was checked against the
+#: catalogue's limits when it was stored, so reading it again checks nothing more
+STORED_LIMITS = Limits(
+    max_joints=10**9, max_links=10**9, max_document_bytes=1 << 40, max_magnitude=1e300
+)

@@ -35,15 +35,10 @@ from catalog.errors import DesignError, ManipcatError, Problem
 from catalog.io.documents import load_design
 from catalog.isomorphism import INDEXED, KEY_ALGORITHM, LevelForm, design_forms
 from catalog.kinematics.motion import MobilityOptions
-from catalog.limits import Limits
+from catalog.limits import STORED_LIMITS, Limits
 from catalog.model import Design, canonical_json, content_hash
 
 Position = int | str
-
-#: a design read back from the catalogue was checked against the limits when stored
-STORED_LIMITS = Limits(
-    max_joints=10**9, max_links=10**9, max_document_bytes=1 << 40, max_magnitude=1e300
-)
 
 
 @dataclass(frozen=True)
@@ -100,10 +95,6 @@ class Entry:
     def keys(self) -> dict[str, str]:
         """The indexed keys, as :func:`catalog.isomorphism.design_keys` gives them."""
         return {name: self.forms[name].key for name in INDEXED} | {"algorithm": KEY_ALGORITHM}
-
-    @property
-    def key_algorithm(self) -> str:
-        return KEY_ALGORITHM
 
     def design(self) -> Design:
         """The design (rebuilt from the canonical JSON when not kept)."""

@@ -51,7 +51,7 @@ import binascii
 import json
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from datetime import datetime, timedelta
 from typing import Any, Literal, NamedTuple, TypedDict, Unpack, get_args
 
@@ -62,7 +62,7 @@ from sqlalchemy.orm import InstrumentedAttribute, Session
 from catalog.errors import NotMigratedError, Problem
 from catalog.io.documents import load_design
 from catalog.isomorphism import KEY_ALGORITHM
-from catalog.limits import Limits
+from catalog.limits import STORED_LIMITS
 from catalog.model import Design
 from catalog.store.database import (
     WRITE,
@@ -93,35 +93,8 @@ KEY_COLUMNS: dict[str, InstrumentedAttribute[str]] = {
     "topology": DesignRow.topology_key,
 }
 
-#: stored designs were checked against the limits when they were written
-_STORED_LIMITS = Limits(
-    max_joints=10**9, max_links=10**9, max_document_bytes=1 << 40, max_magnitude=1e300
-)
-
 #: the columns a row's values give (every column but ``id`` and ``created_at``)
-ROW_COLUMNS = (
-    "name",
-    "document",
-    "canonical",
-    "content_hash",
-    "composition_key",
-    "composition_unactuated_key",
-    "topology_key",
-    "key_algorithm",
-    "analysis",
-    "classification",
-    "architecture",
-    "notation",
-    "legs",
-    "dof",
-    "dom",
-    "motion",
-    "overconstrained",
-    "has_geometry",
-    "forms",
-    "search_text",
-    "source",
-)
+ROW_COLUMNS = tuple(c.key for c in DesignRow.__table__.columns if c.key not in ("id", "created_at"))
 #: the columns computed from the document (:meth:`Repository.update_rows` changes them)
 DERIVED = tuple(c for c in ROW_COLUMNS if c not in ("document", "source"))
 
@@ -171,7 +144,7 @@ class DesignRecord:
 
     def design(self) -> Design:
         """The design, rebuilt from its canonical JSON."""
-        return load_design(json.loads(self.canonical), limits=_STORED_LIMITS, source=self.id)
+        return load_design(json.loads(self.canonical), limits=STORED_LIMITS, source=self.id)
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready: every field, ``created_at`` in ISO 8601, the keys grouped."""
@@ -197,30 +170,7 @@ class DesignRecord:
 
 
 def _record(row: DesignRow) -> DesignRecord:
-    return DesignRecord(
-        id=row.id,
-        name=row.name,
-        document=row.document,
-        canonical=row.canonical,
-        content_hash=row.content_hash,
-        composition_key=row.composition_key,
-        composition_unactuated_key=row.composition_unactuated_key,
-        topology_key=row.topology_key,
-        key_algorithm=row.key_algorithm,
-        analysis=row.analysis,
-        classification=row.classification,
-        architecture=row.architecture,
-        notation=row.notation,
-        legs=row.legs,
-        dof=row.dof,
-        dom=row.dom,
-        motion=row.motion,
-        overconstrained=row.overconstrained,
-        has_geometry=row.has_geometry,
-        source=row.source,
-        created_at=row.created_at,
-        forms=row.forms,
-    )
+    return DesignRecord(**{f.name: getattr(row, f.name) for f in fields(DesignRecord)})
 
 
 @dataclass(frozen=True)
@@ -260,19 +210,7 @@ class DesignSummary:
 
 
 #: the columns of :class:`DesignSummary`, in the order of its fields
-_SUMMARY_COLUMNS = (
-    DesignRow.id,
-    DesignRow.name,
-    DesignRow.notation,
-    DesignRow.architecture,
-    DesignRow.legs,
-    DesignRow.dof,
-    DesignRow.dom,
-    DesignRow.motion,
-    DesignRow.overconstrained,
-    DesignRow.has_geometry,
-    DesignRow.created_at,
-)
+_SUMMARY_COLUMNS = tuple(getattr(DesignRow, f.name) for f in fields(DesignSummary))
 
 Summaries = list[DesignSummary]
 
@@ -314,21 +252,7 @@ class JobRecord:
 
 
 def _job_record(row: JobRow) -> JobRecord:
-    return JobRecord(
-        id=row.id,
-        kind=row.kind,
-        status=row.status,
-        total=row.total,
-        done=row.done,
-        stored=row.stored,
-        duplicates=row.duplicates,
-        failed=row.failed,
-        report=row.report,
-        created_at=row.created_at,
-        finished_at=row.finished_at,
-        owner=row.owner,
-        heartbeat_at=row.heartbeat_at,
-    )
+    return JobRecord(**{f.name: getattr(row, f.name) for f in fields(JobRecord)})
 
 
 # --- cursors -----------------------------------------------------------------------
@@ -750,12 +674,7 @@ class Repository:
         """The designs whose key at ``level`` is ``key``: the candidates an isomorphism
         query confirms. ``level`` is ``composition``, ``composition_unactuated`` or
         ``topology`` (or the column name, ``topology_key``, ...)."""
-        column = KEY_COLUMNS.get(level.removesuffix("_key"))
-        if column is None:
-            raise InvalidQueryError(
-                f"unknown key level {level!r}",
-                [Problem("level", f"expected one of {', '.join(KEY_COLUMNS)}")],
-            )
+        column = _key_column(level)
         stmt = select(DesignRow).where(column == key).order_by(DesignRow.created_at, DesignRow.id)
         with self._read() as session:
             return [_record(r) for r in session.scalars(stmt)]
@@ -773,12 +692,7 @@ class Repository:
     def candidates(self, level: str, key: str) -> Candidates:
         """The designs whose key at ``level`` (as :meth:`by_key`) is ``key``, as a search
         reads them: id, name and canonical forms, oldest first."""
-        column = KEY_COLUMNS.get(level.removesuffix("_key"))
-        if column is None:
-            raise InvalidQueryError(
-                f"unknown key level {level!r}",
-                [Problem("level", f"expected one of {', '.join(KEY_COLUMNS)}")],
-            )
+        column = _key_column(level)
         stmt = (
             select(DesignRow.id, DesignRow.name, DesignRow.forms)
             .where(column == key)
@@ -1025,6 +939,18 @@ def _queued_job(session: Session, job_id: str) -> JobRow:
             [Problem("status", f"the job is {row.status}, not queued")],
         )
     return row
+
+
+def _key_column(level: str) -> InstrumentedAttribute[str]:
+    """The key column of a level name of :data:`KEY_COLUMNS` (or of the column's
+    own name, ``topology_key``, ...); ``InvalidQueryError`` naming ``level``."""
+    column = KEY_COLUMNS.get(level.removesuffix("_key"))
+    if column is None:
+        raise InvalidQueryError(
+            f"unknown key level {level!r}",
+            [Problem("level", f"expected one of {', '.join(KEY_COLUMNS)}")],
+        )
+    return column
 
 
 def _not_found(what: str, ident: str) -> NotFoundError:
