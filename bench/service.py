@@ -6,7 +6,8 @@ the peak resident memory of the importing process and of one import worker,
 and the latency of ``POST /isomorphism`` through HTTP against the imported
 catalogue: 100 of the imported designs and each seed five times (the slowest
 seeds are named). ``--workers`` sets the import's processes (default one a
-core); ``--count 1000 100000`` runs both sizes. Figures: docs/SERVICE.md,
+core); ``--count 1000 100000`` runs both sizes; ``--prepare --count 500`` times the
+preparation of one design in one process instead. Figures: docs/SERVICE.md,
 "Speed".
 
 The designs are decoded from serial topology codes (distinct topologies with a
@@ -192,6 +193,34 @@ def median_ms(call: Callable[[], object], repeat: int) -> tuple[float, float]:
     return statistics.median(ms), ms[min(len(ms) - 1, round(0.95 * (len(ms) - 1)))]
 
 
+def preparing(count: int) -> None:
+    """The per-design cost of an import's preparation in one process
+    (``prepare_batch``: parse, validate, canonical forms, analysis, classes), with
+    and without the finite check, on ``count`` designs of the generated file."""
+    from catalog.catalogue.entry import prepare_batch
+    from catalog.limits import DEFAULT_LIMITS
+
+    with tempfile.TemporaryDirectory() as folder:
+        data = Path(folder) / "designs.jsonl"
+        write_documents(data, count)
+        with data.open(encoding="utf-8") as lines:
+            items = [(k, json.loads(line)) for k, line in enumerate(lines)]
+    for finite in (True, False):
+        options = MobilityOptions(finite=finite)
+        prepare_batch(items[:20], None, options, DEFAULT_LIMITS)  # imports and caches warm
+        best = min(
+            timed(lambda o=options: prepare_batch(items, None, o, DEFAULT_LIMITS)) for _ in range(3)
+        )
+        check = "with" if finite else "without"
+        print(f"  prepare, {check} the finite check: {best / len(items) * 1e3:.2f} ms a design")
+
+
+def timed(call: Callable[[], object]) -> float:
+    start = time.perf_counter()
+    call()
+    return time.perf_counter() - start
+
+
 def listing(repeat: int) -> None:
     """The listing figures (see the module's docstring) on a fresh SQLite catalogue."""
     with tempfile.TemporaryDirectory() as folder:
@@ -240,6 +269,11 @@ def main() -> None:
     )
     parser.add_argument("--repeat", type=int, default=50, help="timed calls per --list figure")
     parser.add_argument(
+        "--prepare",
+        action="store_true",
+        help="time the preparation of one design in one process instead of the import",
+    )
+    parser.add_argument(
         "--finite",
         choices=["both", "on", "off"],
         default="both",
@@ -252,6 +286,9 @@ def main() -> None:
     )
     if args.list:
         listing(args.repeat)
+        return
+    if args.prepare:
+        preparing(args.count[0])
         return
     for count in args.count:
         run(count, args)
