@@ -69,6 +69,7 @@ __all__ = [
     "read_tables",
     "row_to_design",
     "row_to_document",
+    "symbol_kind",
 ]
 
 #: The literature reference every imported chain carries.
@@ -557,7 +558,7 @@ def _mdh(beta: float, b: float, alpha: float, a: float, theta: float, d: float) 
     return result
 
 
-def _kind(column: str, joint_type: str) -> Kind:
+def symbol_kind(column: str, joint_type: str) -> Kind:
     """What a free symbol in ``column`` of a joint of ``joint_type`` stands for."""
     if column in ("b", "a", "d") or (column == "offset" and joint_type == "P"):
         return "length"
@@ -573,7 +574,7 @@ def _joint_values(row: SerRobLibRow, i: int, joint: MDHJoint) -> dict[str, float
     values: dict[str, float] = {}
     for column in JOINT_COLUMNS[1:]:
         expr = parse_expression(getattr(joint, column))
-        bindings = _bound(expr, _kind(column, joint.type))
+        bindings = _bound(expr, symbol_kind(column, joint.type))
         if f"q{i}" in bindings:
             bindings[f"q{i}"] = generic_joint_value(i, joint.type)
         try:
@@ -637,7 +638,7 @@ def row_to_document(row: SerRobLibRow) -> dict[str, Any]:
     parameters: dict[str, float] = {}
     for i, joint in enumerate(row.joints, start=1):
         for column in JOINT_COLUMNS[1:]:
-            kind = _kind(column, joint.type)
+            kind = symbol_kind(column, joint.type)
             for symbol in sorted(parse_expression(getattr(joint, column)).symbols):
                 if symbol == f"q{i}":
                     parameters[symbol] = generic_joint_value(i, joint.type)
