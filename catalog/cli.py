@@ -5,7 +5,7 @@ line). Domain errors print their message (and, with ``--json``, a JSON object
 with ``error`` and ``problems``) and the command exits with status 2.
 
 The catalogue commands (``db``, ``seed``, ``import``, ``find`` without ``--in``,
-``report``, ``serve``) take ``--database-url``, which overrides
+``report``, ``serve``, ``export`` of a stored design) take ``--database-url``, which overrides
 ``MANIPCAT_DATABASE_URL``; every other setting comes from the environment
 (:mod:`catalog.settings`), so the CLI and the service analyse alike. ``import``
 and ``seed`` migrate the database first; ``find``, ``report`` and ``db rekey``
@@ -29,6 +29,7 @@ from catalog.errors import InputFormatError, ManipcatError, Problem
 
 if TYPE_CHECKING:
     from catalog.catalogue import Catalogue, ImportReport
+    from catalog.io.urdf import UrdfOptions
     from catalog.isomorphism import Mapping_
     from catalog.limits import Limits
     from catalog.model import Design
@@ -63,6 +64,54 @@ DatabaseUrl = Annotated[
         show_default=False,
     ),
 ]
+
+
+EndEffector = Annotated[
+    str | None,
+    typer.Option(
+        "--end-effector",
+        help="URDF: the end-effector link (needed when the tree has several leaves).",
+        show_default=False,
+    ),
+]
+Configuration = Annotated[
+    str | None,
+    typer.Option(
+        "--configuration",
+        help="URDF: where the axes are taken, JOINT=VALUE,... (rad or m; the others at 0), "
+        "'generic' for generic values of the others (default: the URDF's zero).",
+        show_default=False,
+    ),
+]
+KeepBranches = Annotated[
+    bool,
+    typer.Option(
+        "--keep-branches",
+        help="URDF: keep the branches that lead neither to the end-effector nor into a loop.",
+    ),
+]
+
+
+def _urdf_options(
+    end_effector: str | None = None, configuration: str | None = None, keep_branches: bool = False
+) -> UrdfOptions:
+    """The URDF reading options of the command line (:class:`catalog.io.urdf.UrdfOptions`)."""
+    from catalog.io.urdf import UrdfOptions, parse_configuration
+
+    values, generic = parse_configuration(configuration or "")
+    return UrdfOptions(
+        end_effector=end_effector,
+        configuration=values,
+        generic=generic,
+        keep_branches=keep_branches,
+    )
+
+
+def _is_urdf_file(path: Path) -> bool:
+    """A file read as URDF by its suffix (a ``.xacro`` is then refused with a hint)."""
+    from catalog.io.urdf import URDF_FILE_SUFFIXES
+
+    return path.suffix.lower() in URDF_FILE_SUFFIXES and not path.is_dir()
 
 
 def _emit(obj: Any) -> None:
@@ -200,13 +249,24 @@ class _Progress:
 
 
 def _analyze_items(
-    files: list[Path], fmt: str, limits: Limits
+    files: list[Path], fmt: str, limits: Limits, urdf: UrdfOptions | None = None
 ) -> Iterator[tuple[str, Callable[[], tuple[Design, dict[str, Any]]]]]:
     """(source, build) per design in the files, read and validated within ``limits``;
     ``build`` makes the design and extras."""
     from catalog.io.documents import load_design, read_documents
 
     for path in files:
+        if fmt == "urdf" or (fmt == "auto" and _is_urdf_file(path)):
+            from catalog.io.urdf import read_urdf_file, urdf_files
+
+            for file in urdf_files(path):
+
+                def build_urdf(file: Path = file) -> tuple[Design, dict[str, Any]]:
+                    document = read_urdf_file(file, options=urdf, limits=limits)
+                    return load_design(document, source=str(file), limits=limits), {}
+
+                yield str(file), build_urdf
+            continue
         if fmt == "serroblib":
             from catalog.io.serroblib import read_tables, row_to_design
 
@@ -228,13 +288,13 @@ def _analyze_items(
 @app.command()
 def analyze(
     files: Annotated[
-        list[Path], typer.Argument(help="Design files (YAML, JSON, JSONL) or folders.")
+        list[Path], typer.Argument(help="Design files (YAML, JSON, JSONL, URDF) or folders.")
     ],
     fmt: Annotated[
         str,
         typer.Option(
             "--format",
-            help="auto (by suffix), yaml, json, jsonl, or serroblib (SerRobLib tables).",
+            help="auto (by suffix), yaml, json, jsonl, urdf, or serroblib (SerRobLib tables).",
         ),
     ] = "auto",
     instantaneous: Annotated[
@@ -247,6 +307,9 @@ def analyze(
             help="Also find which relations are characteristic (break each, recompute).",
         ),
     ] = False,
+    end_effector: EndEffector = None,
+    configuration: Configuration = None,
+    keep_branches: KeepBranches = False,
     as_json: JsonFlag = False,
 ) -> None:
     """Analyse designs: composition, constraints, serial code, DOF, DOM and motion type."""
@@ -255,11 +318,12 @@ def analyze(
     from catalog.analysis import analyze as analyze_design
     from catalog.analysis import summary
 
-    if fmt not in ("auto", "yaml", "json", "jsonl", "serroblib"):
+    if fmt not in ("auto", "yaml", "json", "jsonl", "urdf", "serroblib"):
         raise typer.BadParameter(f"unknown format {fmt!r}", param_hint="--format")
     failed = False
     try:
         settings = _settings()
+        urdf = _urdf_options(end_effector, configuration, keep_branches)
     except ManipcatError as exc:
         _fail(exc, as_json)
         raise typer.Exit(2) from None
@@ -269,7 +333,7 @@ def analyze(
     if instantaneous:
         options = replace(options, finite=False)
     first = True
-    items = _analyze_items(files, fmt, settings.limits)
+    items = _analyze_items(files, fmt, settings.limits, urdf)
     while True:
         try:
             source, build = next(items)
@@ -490,10 +554,15 @@ def matrices(
 
 
 def _one_design(path: Path) -> Design:
-    """The single design of a file (an error when it holds none or several)."""
+    """The single design of a file (an error when it holds none or several); a
+    ``.urdf`` file is read as URDF (its loop file beside it included)."""
     from catalog.errors import InputFormatError
-    from catalog.io.documents import read_designs
+    from catalog.io.documents import load_design, read_designs
 
+    if _is_urdf_file(path):
+        from catalog.io.urdf import read_urdf_file
+
+        return load_design(read_urdf_file(path), source=str(path))
     designs = list(read_designs(path))
     if len(designs) != 1:
         raise InputFormatError(f"{path}: expected one design, found {len(designs)}")
@@ -731,7 +800,7 @@ def import_designs(
     files: Annotated[
         list[Path],
         typer.Argument(
-            help="Design files (YAML, JSON, JSON Lines), folders, zip archives, "
+            help="Design files (YAML, JSON, JSON Lines, URDF), folders, zip archives, "
             "or SerRobLib tables."
         ),
     ],
@@ -739,7 +808,8 @@ def import_designs(
         str,
         typer.Option(
             "--format",
-            help="auto (by suffix), yaml, json, jsonl, urdf (not supported yet) or serroblib.",
+            help="auto (by suffix), yaml, json, jsonl, urdf (a URDF file, or the *.urdf "
+            "of a folder) or serroblib.",
         ),
     ] = "auto",
     mode: Annotated[
@@ -758,6 +828,9 @@ def import_designs(
             "level): designs already stored are not stored again.",
         ),
     ] = "exact",
+    end_effector: EndEffector = None,
+    configuration: Configuration = None,
+    keep_branches: KeepBranches = False,
     database_url: DatabaseUrl = None,
     as_json: JsonFlag = False,
 ) -> None:
@@ -800,12 +873,7 @@ def import_designs(
         )
 
     with _failing(as_json):
-        if fmt == "urdf":
-            raise InputFormatError(
-                "URDF import is not supported yet: write the design as a manipcat/1 "
-                "document (YAML or JSON, docs/DOCUMENTS.md)",
-                [Problem("format", "urdf is not supported yet")],
-            )
+        urdf = _urdf_options(end_effector, configuration, keep_branches)
         for path in files:
             if not path.exists():
                 raise InputFormatError(
@@ -815,7 +883,9 @@ def import_designs(
         # per item, an unreadable input (a file, a record) is an error of the report
         # and reading goes on; all or nothing, it ends the import, which stores nothing
         on_error = unreadable if mode == "per-item" else None
-        items = iter_paths(files, cast("Any", fmt), on_error=on_error, limits=_settings().limits)
+        items = iter_paths(
+            files, cast("Any", fmt), on_error=on_error, limits=_settings().limits, urdf=urdf
+        )
         with (
             _catalogue(database_url, migrate=True) as catalogue,
             _Progress(not as_json, "import") as bar,
@@ -841,6 +911,125 @@ def import_designs(
         typer.echo(_report_text(report))
     if report.failed:
         raise typer.Exit(2)
+
+
+EXPORT_FORMATS = ("urdf",)
+
+
+def _write_text(path: Path, text: str) -> None:
+    try:
+        path.write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise InputFormatError(
+            f"{path}: cannot write: {exc.strerror}",
+            [Problem(str(path), f"cannot write: {exc.strerror}")],
+        ) from None
+
+
+@app.command()
+def export(
+    design: Annotated[
+        str, typer.Argument(help="A design file (one design), or a stored design's id.")
+    ],
+    fmt: Annotated[str, typer.Option("--format", help="urdf.")] = "urdf",
+    output: Annotated[
+        Path | None,
+        typer.Option(
+            "--output",
+            "-o",
+            help="Write to this file, and the loop file beside it (<stem>.yaml) when the "
+            "design needs one (default: stdout).",
+        ),
+    ] = None,
+    expand: Annotated[
+        bool,
+        typer.Option(
+            "--expand",
+            help="Write the joints URDF lacks (U, C, E, and S joints that close no loop) "
+            "as revolute and prismatic joints through dummy links.",
+        ),
+    ] = False,
+    database_url: DatabaseUrl = None,
+    as_json: JsonFlag = False,
+) -> None:
+    """Write a design as URDF (docs/URDF.md).
+
+    DESIGN is a design file, or else the id of a design of the catalogue. A design
+    with closed loops (or whose end-effector or actuation the URDF alone cannot
+    say) also needs its loop file: give -o PATH, which writes it beside the URDF
+    as <stem>.yaml, where the import reads it. With --json and no -o the URDF and
+    the loop file are printed as one object.
+    """
+    from catalog.io.urdf import design_to_urdf
+
+    if fmt not in EXPORT_FORMATS:
+        raise typer.BadParameter(
+            f"unknown format {fmt!r} (expected one of {', '.join(EXPORT_FORMATS)})",
+            param_hint="--format",
+        )
+    if output is not None and output.suffix.lower() in (".yaml", ".yml"):
+        raise typer.BadParameter(
+            "the URDF goes to a .urdf file (its loop file is written beside it as .yaml)",
+            param_hint="--output",
+        )
+    with _failing(as_json):
+        path = Path(design)
+        if path.exists():
+            found = _one_design(path)
+        else:
+            with _catalogue(database_url) as catalogue:
+                found = catalogue.store.get(design).design()
+        written = design_to_urdf(found, expand=expand)
+        loops_path = output.with_suffix(".yaml") if output is not None else None
+        if output is None:
+            if as_json:
+                _emit(
+                    {
+                        "name": found.name,
+                        "format": fmt,
+                        "urdf": written.urdf,
+                        "loops": written.loops if written.needs_loops else None,
+                        "links": written.links,
+                        "joints": written.joints,
+                    }
+                )
+                return
+            if written.needs_loops:
+                raise InputFormatError(
+                    f"the URDF of {found.name!r} needs its loop file (closed loops, or the "
+                    "end-effector or actuation the URDF cannot say): give -o PATH",
+                    [Problem("output", "a design with a loop file is written with -o PATH")],
+                )
+            sys.stdout.write(written.urdf)
+            return
+        assert loops_path is not None
+        _write_text(output, written.urdf)
+        if written.needs_loops:
+            _write_text(loops_path, written.loops)
+        elif loops_path.exists():
+            typer.echo(
+                f"note: {loops_path} beside it is read as its loop file when it has a "
+                "closed_loop key",
+                err=True,
+            )
+    wrote_loops = str(loops_path) if written.needs_loops else None
+    if as_json:
+        _emit(
+            {
+                "name": found.name,
+                "format": fmt,
+                "output": str(output),
+                "loops": wrote_loops,
+                "links": written.links,
+                "joints": written.joints,
+            }
+        )
+    else:
+        also = f" and its loop file to {wrote_loops}" if wrote_loops else ""
+        typer.echo(
+            f"wrote the URDF of {found.name} ({written.links} links, {written.joints} "
+            f"joints) to {output}{also}"
+        )
 
 
 REPORT_FORMATS = ("json", "csv", "md", "html")

@@ -207,9 +207,9 @@ def test_missing_paths_bad_archives_and_urdf(tmp_path: Path) -> None:
     with pytest.raises(InputFormatError, match="not a readable zip archive"):
         read(fake)
     urdf = write(tmp_path / "arm.urdf", "<robot name='arm'/>")
-    with pytest.raises(InputFormatError, match="URDF import is not supported yet"):
+    with pytest.raises(InputFormatError, match="the robot has no <link>"):
         read(urdf)
-    with pytest.raises(InputFormatError, match="URDF import is not supported yet"):
+    with pytest.raises(InputFormatError, match="the robot has no <link>"):
         read(tmp_path, "urdf")
     with pytest.raises(InputFormatError, match="unknown format"):
         read(tmp_path, "xml")

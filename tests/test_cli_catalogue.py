@@ -406,7 +406,7 @@ def test_error_paths(database_url: str, tmp_path: Path) -> None:
 
     urdf = run("import", bad, "--format", "urdf", "--database-url", database_url)
     assert urdf.exit_code == 2
-    assert "not supported yet" in urdf.stderr
+    assert "not well-formed XML" in urdf.stderr
 
     fresh = f"sqlite:///{tmp_path / 'new.db'}"
     for command in (["report"], ["db", "rekey"]):

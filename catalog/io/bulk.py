@@ -9,13 +9,14 @@ positions:
   document by document. Memory stays flat in the size of the input: only the
   document being decoded (and one read chunk) is held.
 - :func:`iter_paths` reads files, folders (recursively, sorted by path), zip
-  archives of design files (member by member, never extracted) and SerRobLib
-  tables.
+  archives of design files (member by member, never extracted), SerRobLib
+  tables and URDF files (:mod:`catalog.io.urdf`, one design per file).
 - :func:`sniff` tells the format of a request body from its content type, or
   from its first bytes when the content type says nothing.
 
 Positions: ``source#n`` for the n-th document (from 1) of a JSON or YAML
-input, ``source:line`` for a JSON Lines record or a SerRobLib row;
+input, ``source:line`` for a JSON Lines record or a SerRobLib row, the path
+of a URDF file;
 ``archive.zip/member`` is the source of a zip member. Malformed input raises
 :class:`~catalog.errors.InputFormatError`, whose message starts with the
 position and whose single problem has the position as its ``field``. With an
@@ -42,7 +43,7 @@ import zipfile
 import zlib
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path, PurePosixPath
-from typing import IO, Any, Literal, get_args
+from typing import IO, TYPE_CHECKING, Any, Literal, get_args
 
 from catalog.errors import InputFormatError
 from catalog.io.safe_load import (
@@ -54,7 +55,11 @@ from catalog.io.safe_load import (
     load_yaml_documents,
     text_chunks,
 )
+from catalog.io.urdf import URDF_FILE_SUFFIXES
 from catalog.limits import DEFAULT_LIMITS, Limits
+
+if TYPE_CHECKING:
+    from catalog.io.urdf import UrdfOptions
 
 __all__ = [
     "CHUNK_SIZE",
@@ -87,7 +92,7 @@ DESIGN_SUFFIXES: dict[str, StreamFormat] = {
     ".ndjson": "jsonl",
 }
 _ARCHIVE_SUFFIXES = (".zip",)
-_URDF_SUFFIXES = (".urdf", ".xacro")
+_URDF_SUFFIXES = URDF_FILE_SUFFIXES
 
 #: ``on_error(position, error)``: an input that could not be read, skipped
 ErrorHandler = Callable[[str, InputFormatError], None]
@@ -446,16 +451,14 @@ def format_of(name: str | PurePosixPath | Path) -> StreamFormat:
     if suffix in DESIGN_SUFFIXES:
         return DESIGN_SUFFIXES[suffix]
     if suffix in _URDF_SUFFIXES:
-        raise _urdf(str(name))
+        raise input_error(
+            str(name), "a URDF file holds one robot, not design documents: read it as urdf"
+        )
     raise input_error(
         str(name),
         f"cannot tell the format from the suffix {suffix!r} (expected "
         f"{', '.join(DESIGN_SUFFIXES)} or .zip; or give the format)",
     )
-
-
-def _urdf(position: str) -> InputFormatError:
-    return input_error(position, "URDF import is not supported yet")
 
 
 def _is_input_file(path: Path) -> bool:
@@ -587,15 +590,34 @@ def _iter_serroblib(path: Path, on_error: ErrorHandler | None) -> Iterator[tuple
         yield from _guarded(rows(), on_error, str(table))
 
 
+def _iter_urdf(
+    path: Path, on_error: ErrorHandler | None, limits: Limits, options: UrdfOptions | None
+) -> Iterator[tuple[str, Any]]:
+    """A URDF file (or ``.xacro``, refused), or each ``*.urdf`` of a folder
+    (recursively, sorted by path): one document per file, at the file's path."""
+    from catalog.io.urdf import read_urdf_file, urdf_files
+
+    for file in urdf_files(path):
+
+        def one(file: Path = file) -> Iterator[tuple[str, Any]]:
+            yield str(file), read_urdf_file(file, options=options, limits=limits)
+
+        yield from _guarded(one(), on_error, str(file))
+
+
 def _iter_path(
     path: Path,
     fmt: PathFormat,
     chunk_size: int,
     on_error: ErrorHandler | None,
     limits: Limits,
+    urdf: UrdfOptions | None = None,
 ) -> Iterator[tuple[str, Any]]:
-    if fmt == "urdf":
-        raise _urdf(str(path))
+    if fmt == "urdf" or (
+        fmt == "auto" and not path.is_dir() and path.suffix.lower() in _URDF_SUFFIXES
+    ):
+        yield from _iter_urdf(path, on_error, limits, urdf)
+        return
     if fmt == "serroblib":
         yield from _iter_serroblib(path, on_error)
         return
@@ -618,6 +640,7 @@ def iter_paths(
     chunk_size: int = CHUNK_SIZE,
     on_error: ErrorHandler | None = None,
     limits: Limits = DEFAULT_LIMITS,
+    urdf: UrdfOptions | None = None,
 ) -> Iterator[tuple[str, Any]]:
     """``(position, document)`` for every document under ``paths``, streaming.
 
@@ -626,8 +649,11 @@ def iter_paths(
     by path), or a zip archive (its design members, sorted by name, each read as
     a stream). ``fmt="serroblib"`` reads SerRobLib tables instead: a ``.csv``
     table or a folder of them, each row as :func:`catalog.io.serroblib.row_to_document`
-    at position ``file:line``. ``fmt="urdf"`` (and a ``.urdf`` file) is refused:
-    URDF import is not supported yet.
+    at position ``file:line``. ``fmt="urdf"`` reads URDF files instead: a file,
+    or the ``*.urdf`` files of a folder, each one document at its path
+    (:func:`catalog.io.urdf.read_urdf_file` with the options ``urdf``, a loop file
+    beside it read too); with ``fmt="auto"`` a ``.urdf`` (or ``.xacro``, refused)
+    file named is read so, while a folder's URDF files are read with ``urdf`` only.
 
     Raises :class:`~catalog.errors.InputFormatError` at the first unreadable
     input. With ``on_error``, an input that cannot be read on (a missing path, a
@@ -643,7 +669,7 @@ def iter_paths(
     if chunk_size < 1:
         raise ValueError("chunk_size must be at least 1")
     for path in paths:
-        documents = _iter_path(Path(path), fmt, chunk_size, on_error, limits)
+        documents = _iter_path(Path(path), fmt, chunk_size, on_error, limits, urdf)
         yield from _guarded(documents, on_error, str(path))
 
 

@@ -1,4 +1,4 @@
-"""Stored designs: create, list, read, delete, diagram, bulk import and its jobs."""
+"""Stored designs: create, list, read, delete, diagram, URDF, bulk import and its jobs."""
 
 from __future__ import annotations
 
@@ -10,7 +10,17 @@ from fastapi.responses import JSONResponse, Response
 
 from catalog.catalogue import Dedup, ImportMode
 from catalog.diagram import composition_svg
+from catalog.errors import InputFormatError, Problem
 from catalog.io.bulk import iter_stream, sniff
+from catalog.io.urdf import (
+    UrdfExport,
+    UrdfOptions,
+    design_to_urdf,
+    parse_configuration,
+    read_urdf,
+    urdf_document,
+)
+from catalog.store import Repository
 from service import schemas
 from service.bodies import check_media_type, media_type, stream_body
 from service.deps import Cat, Config, Filters, Repo, Text, Write, run_cpu
@@ -20,6 +30,8 @@ router = APIRouter(tags=["designs"])
 
 DesignId = Annotated[Text, Path(max_length=64, description="a stored design's id")]
 JobId = Annotated[Text, Path(max_length=64, description="a job's id")]
+#: the media types of a URDF body
+URDF_TYPES = ("application/xml", "text/xml", "application/urdf+xml")
 IMPORT_TYPES = (
     "application/json",
     "application/x-ndjson",
@@ -30,7 +42,20 @@ IMPORT_TYPES = (
     "text/x-yaml",
     "text/plain",
     "",
+    *URDF_TYPES,
 )
+#: the import body's declared media types: the design documents', and URDF
+IMPORT_BODY: dict[str, Any] = {
+    "requestBody": {
+        **schemas.IMPORT_BODY["requestBody"],
+        "description": "designs as a JSON array, JSON Lines or multi-document YAML, or one "
+        "robot as URDF (application/xml)",
+        "content": {
+            **schemas.IMPORT_BODY["requestBody"]["content"],
+            "application/xml": {"schema": {"type": "string"}},
+        },
+    }
+}
 
 
 @router.post(
@@ -118,6 +143,14 @@ async def diagram(request: Request, design_id: DesignId, repo: Repo) -> Response
     return Response(svg, media_type="image/svg+xml")
 
 
+def _is_urdf_body(kind: str, first: bytes) -> bool:
+    """A URDF body: an XML media type, or an untyped body whose text starts with ``<``."""
+    if kind in URDF_TYPES:
+        return True
+    untyped = kind in ("", "text/plain")
+    return untyped and first.lstrip(b"\xef\xbb\xbf \t\r\n").startswith(b"<")
+
+
 @router.post(
     "/designs/import",
     dependencies=[Write],
@@ -126,7 +159,7 @@ async def diagram(request: Request, design_id: DesignId, repo: Repo) -> Response
         202: {"model": schemas.JobAccepted, "description": "accepted as a job"},
         **schemas.problem_responses(400, 401, 403, 413, 415, 503),
     },
-    openapi_extra=schemas.IMPORT_BODY,
+    openapi_extra=IMPORT_BODY,
 )
 async def import_designs(
     request: Request,
@@ -135,24 +168,72 @@ async def import_designs(
     mode: ImportMode = "all-or-nothing",
     dedup: Dedup = "exact",
     background: Annotated[bool, Query(alias="async")] = False,
+    end_effector: Annotated[
+        Text | None, Query(max_length=200, description="URDF: the end-effector link")
+    ] = None,
+    configuration: Annotated[
+        Text | None,
+        Query(
+            max_length=4000,
+            description="URDF: joint values JOINT=VALUE,... (rad or m), or 'generic'",
+        ),
+    ] = None,
+    keep_branches: Annotated[
+        bool, Query(description="URDF: keep the branches that lead nowhere")
+    ] = False,
 ) -> JSONResponse:
     """Bulk import of a JSON array, JSON Lines (``application/x-ndjson``) or
-    multi-document YAML. With ``async=true`` it runs as a job (``GET /jobs/{id}``)."""
-    check_media_type(media_type(request), IMPORT_TYPES)
+    multi-document YAML, or of one robot as URDF (``application/xml``; its
+    end-effector, configuration and branches as ``manipcat import --format urdf``
+    takes them, docs/URDF.md). With ``async=true`` it runs as a job (``GET /jobs/{id}``)."""
+    kind = media_type(request)
+    check_media_type(kind, IMPORT_TYPES)
     spool = tempfile.SpooledTemporaryFile(max_size=8 * 1024 * 1024)  # noqa: SIM115
     try:
         async for chunk in stream_body(request, cfg.max_import_bytes):
             spool.write(chunk)
         spool.seek(0)
-        fmt = sniff(request.headers.get("content-type"), spool.read(512))
+        first = spool.read(512)
+        fmt = sniff(request.headers.get("content-type"), first)
         spool.seek(0)
+        urdf = _is_urdf_body(kind, first)
     except BaseException:
         spool.close()
         raise
+    if not urdf and (end_effector is not None or configuration is not None or keep_branches):
+        spool.close()
+        raise InputFormatError(
+            "end_effector, configuration and keep_branches are for a URDF body",
+            [Problem("content-type", "give the URDF as application/xml")],
+        )
+    urdf_items: list[tuple[str, Any]] | None = None
+    if urdf:
+
+        def read() -> list[tuple[str, Any]]:
+            try:
+                values, generic = parse_configuration(configuration or "")
+                options = UrdfOptions(
+                    end_effector=end_effector,
+                    configuration=values,
+                    generic=generic,
+                    keep_branches=keep_branches,
+                )
+                # at most four bytes a character: read_urdf bounds the text itself
+                data = spool.read(4 * cfg.limits.max_document_text + 1)
+                robot = read_urdf(data, source="body", limits=cfg.limits)
+                return [("body", urdf_document(robot, options=options, source="body"))]
+            finally:
+                spool.close()
+
+        urdf_items = await run_cpu(request, read)
 
     def run(job_id: str | None) -> dict[str, Any]:
         try:
-            items = iter_stream(spool, fmt, "body", limits=cfg.limits)
+            items = (
+                iter(urdf_items)
+                if urdf_items is not None
+                else iter_stream(spool, fmt, "body", limits=cfg.limits)
+            )
             return catalogue.import_items(
                 items, mode=mode, dedup=dedup, source="api", job_id=job_id
             ).as_dict()
@@ -169,6 +250,54 @@ async def import_designs(
             raise
         return JSONResponse({"job": job, "url": f"/jobs/{job}"}, status_code=202)
     return JSONResponse(await run_cpu(request, run, None))
+
+
+def _urdf_of(repo: Repository, design_id: str, expand: bool) -> UrdfExport:
+    return design_to_urdf(repo.get(design_id).design(), expand=expand)
+
+
+Expand = Annotated[
+    bool,
+    Query(
+        description="write the joints URDF lacks (U, C, E, S closing no loop) as revolute "
+        "and prismatic joints through dummy links"
+    ),
+]
+
+
+@router.get(
+    "/designs/{design_id}/urdf",
+    response_class=Response,
+    responses={
+        200: {"content": {"application/xml": {"schema": {"type": "string"}}}},
+        **schemas.problem_responses(400, 404, 422),
+    },
+)
+async def design_urdf(
+    request: Request, design_id: DesignId, repo: Repo, expand: Expand = False
+) -> Response:
+    """A stored design as URDF (``manipcat export --format urdf``); a design with
+    closed loops also needs its loop file, ``GET /designs/{id}/urdf/loops``.
+    A design URDF cannot express is refused (422) naming the joint."""
+    written = await run_cpu(request, _urdf_of, repo, design_id, expand)
+    return Response(written.urdf, media_type="application/xml")
+
+
+@router.get(
+    "/designs/{design_id}/urdf/loops",
+    response_class=Response,
+    responses={
+        200: {"content": {"application/yaml": {"schema": {"type": "string"}}}},
+        **schemas.problem_responses(400, 404, 422),
+    },
+)
+async def design_urdf_loops(
+    request: Request, design_id: DesignId, repo: Repo, expand: Expand = False
+) -> Response:
+    """The loop file (YAML) of a stored design's URDF: its closed loops as frame
+    pairs, its actuated joints and its end-effector (docs/URDF.md)."""
+    written = await run_cpu(request, _urdf_of, repo, design_id, expand)
+    return Response(written.loops, media_type="application/yaml")
 
 
 @router.get(
