@@ -779,7 +779,7 @@ def seed(
         typer.echo(f"seeded {stored} design{'s' if stored != 1 else ''} from {source}")
 
 
-IMPORT_FORMATS = ("auto", "yaml", "json", "jsonl", "urdf", "serroblib")
+IMPORT_FORMATS = ("auto", "yaml", "json", "jsonl", "urdf", "serroblib", "parroblib")
 
 
 def _report_text(report: ImportReport) -> str:
@@ -801,7 +801,8 @@ def import_designs(
         list[Path],
         typer.Argument(
             help="Design files (YAML, JSON, JSON Lines, URDF), folders, zip archives, "
-            "or SerRobLib tables."
+            "SerRobLib tables, or ParRobLib's robots (its root, a motion-type folder, "
+            "a family folder)."
         ),
     ],
     fmt: Annotated[
@@ -809,7 +810,8 @@ def import_designs(
         typer.Option(
             "--format",
             help="auto (by suffix), yaml, json, jsonl, urdf (a URDF file, or the *.urdf "
-            "of a folder) or serroblib.",
+            "of a folder), serroblib or parroblib (each robot assembled, one design an "
+            "actuation).",
         ),
     ] = "auto",
     mode: Annotated[

@@ -14,15 +14,21 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from databases import DatabaseFactory, new_database, postgres_admin
+from typer.testing import CliRunner
 
-from catalog.errors import InputFormatError, ManipcatError
+from catalog.cli import app
+from catalog.errors import InputFormatError
 from catalog.io import parroblib as pl
 from catalog.io.documents import load_design
 from catalog.io.serroblib import read_tables
 from catalog.kinematics.motion import Mobility, analyze_mobility
 from catalog.resources import parroblib_dir, serroblib_dir
+from catalog.store import Repository, make_engine
 
 ROOT = parroblib_dir()
+
+__all__ = ["new_database", "postgres_admin"]  # fixtures from tests/databases.py
 
 
 @pytest.fixture(scope="module")
@@ -275,7 +281,7 @@ def test_a_robot_whose_leg_is_not_in_serroblib_is_reported_not_stored(tmp_path: 
     (folder / "sym_3T0R_list.csv").write_text(
         "Name;Beinkette;Gelenkgruppen\nP3PRRR9G1P1;S4PRRR9;1-1-1-1\nP3PRRR1G4P7;S4PRRR1;1-1-1-1\n"
     )
-    errors: list[tuple[str, ManipcatError]] = []
+    errors: list[tuple[str, InputFormatError]] = []
     read = list(pl.iter_documents(folder, on_error=lambda p, e: errors.append((p, e))))
     assert [d["metadata"]["parroblib"]["robot"] for _, d in read] == ["P3PRRR1G4P7"]
     [(position, error)] = errors
@@ -283,3 +289,64 @@ def test_a_robot_whose_leg_is_not_in_serroblib_is_reported_not_stored(tmp_path: 
     assert "S4PRRR9 is not in the SerRobLib tables" in str(error)
     with pytest.raises(pl.AssemblyError):
         list(pl.iter_documents(folder))
+
+
+# ---------------------------------------------------------------------------
+# Import
+
+
+def import_json(*args: str | Path) -> dict[str, object]:
+    import json
+
+    result = CliRunner().invoke(
+        app, [str(a) for a in args] + ["--json"], env={"MANIPCAT_FINITE_CHECK": "false"}
+    )
+    assert result.exit_code in (0, 2), result.output
+    report: dict[str, object] = json.loads(result.stdout.splitlines()[-1])
+    return report
+
+
+def test_import_stores_each_actuation_with_the_library_s_metadata(
+    new_database: DatabaseFactory, tmp_path: Path
+) -> None:
+    """``manipcat import --format parroblib`` on a family folder and on a motion-type
+    folder with an unbuildable robot: one design per actuation, the unbuildable
+    robot reported at its list line, on SQLite and PostgreSQL."""
+    url = new_database()
+    family = ROOT / "sym_3T0R" / "P3PRRR1"
+    report = import_json("import", family, "--format", "parroblib", "--database-url", url)
+    assert (report["stored"], report["failed"]) == (5, 0)
+    engine = make_engine(url)
+    try:
+        stored = {r.name: r for r in Repository(engine).iter_all()}
+    finally:
+        engine.dispose()
+    assert sorted(stored) == [
+        "P3PRRR1G1P1A1",
+        "P3PRRR1G2P2A1",
+        "P3PRRR1G3P3A1",
+        "P3PRRR1G4P7A1",
+        "P3PRRR1G9P7A1",
+    ]
+    held = stored["P3PRRR1G4P7A1"]
+    info = held.document["metadata"]["parroblib"]
+    assert (info["motion"], info["leg_chain"], info["rank_loss"]) == ("3T0R", "S4PRRR1", 0)
+    assert (info["base_coupling"], info["platform_coupling"]) == ("G4", "P7")
+    assert held.analysis["notation"] == "3-_P_RRR"  # the actuated P underlined
+    assert (held.analysis["dof"], held.analysis["motion"]) == (3, "3T0R")
+    assert held.analysis["actuation"]["holds_end_effector"] is True
+    vertical = stored["P3PRRR1G1P1A1"].analysis
+    assert (vertical["dof"], vertical["motion"]) == (4, "3T1R")
+
+    folder = tmp_path / "sym_3T0R"
+    folder.mkdir()
+    (folder / "sym_3T0R_list.csv").write_text(
+        "Name;Beinkette;Gelenkgruppen\nP3PRRR9G1P1;S4PRRR9;1-1-1-1\n"
+    )
+    again = import_json(
+        "import", folder, "--format", "parroblib", "--mode", "per-item", "--database-url", url
+    )
+    assert (again["stored"], again["failed"]) == (0, 1)
+    [error] = again["errors"]
+    assert error["position"].endswith("sym_3T0R_list.csv:2")
+    assert "S4PRRR9 is not in the SerRobLib tables" in error["message"]

@@ -79,7 +79,7 @@ __all__ = [
 ]
 
 StreamFormat = Literal["json", "jsonl", "yaml"]
-PathFormat = Literal["auto", "json", "jsonl", "yaml", "serroblib", "urdf"]
+PathFormat = Literal["auto", "json", "jsonl", "yaml", "serroblib", "parroblib", "urdf"]
 STREAM_FORMATS: tuple[str, ...] = get_args(StreamFormat)
 PATH_FORMATS: tuple[str, ...] = get_args(PathFormat)
 
@@ -605,6 +605,20 @@ def _iter_urdf(
         yield from _guarded(one(), on_error, str(file))
 
 
+def _iter_parroblib(path: Path, on_error: ErrorHandler | None) -> Iterator[tuple[str, Any]]:
+    from catalog.io.parroblib import iter_documents
+
+    if not path.exists():
+        raise input_error(str(path), "no such file or directory")
+
+    def failed(position: str, error: InputFormatError) -> None:
+        if on_error is None:
+            raise error
+        on_error(position, error)
+
+    yield from iter_documents(path, on_error=failed)
+
+
 def _iter_path(
     path: Path,
     fmt: PathFormat,
@@ -620,6 +634,9 @@ def _iter_path(
         return
     if fmt == "serroblib":
         yield from _iter_serroblib(path, on_error)
+        return
+    if fmt == "parroblib":
+        yield from _iter_parroblib(path, on_error)
         return
     stream_format: StreamFormat | None = None if fmt == "auto" else fmt
     if path.is_dir():
@@ -647,7 +664,11 @@ def iter_paths(
     Each path is a design file (format by suffix with ``fmt="auto"``, else
     ``fmt``), a folder (its design files and zip archives, recursively, sorted
     by path), or a zip archive (its design members, sorted by name, each read as
-    a stream). ``fmt="serroblib"`` reads SerRobLib tables instead: a ``.csv``
+    a stream). ``fmt="parroblib"`` reads ParRobLib's robots (the library's root, a
+    ``sym_<t>T<r>R`` folder, one family folder or one list file), one design per
+    robot and actuation as :func:`catalog.io.parroblib.iter_documents` assembles
+    them, at position ``list file:line#A<k>``; a robot that cannot be built is an
+    unreadable input. ``fmt="serroblib"`` reads SerRobLib tables instead: a ``.csv``
     table or a folder of them, each row as :func:`catalog.io.serroblib.row_to_document`
     at position ``file:line``. ``fmt="urdf"`` reads URDF files instead: a file,
     or the ``*.urdf`` files of a folder, each one document at its path

@@ -47,6 +47,7 @@ import re
 import string
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -54,7 +55,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from catalog.errors import InputFormatError, ManipcatError
-from catalog.geometry import parallel_groups
+from catalog.geometry import cross, parallel_groups
 from catalog.io.documents import load_design
 from catalog.io.serroblib import (
     JOINT_COLUMNS,
@@ -106,8 +107,9 @@ _ACTUATION_NAME = re.compile(r"^(P\d[RP]+\d+(?:V\d+)?G\d+P\d+)A(\d+)$")
 _ANGLE_CODES = {"p": 0.0, "o": math.pi / 2, "b": 0.0}
 
 
-class AssemblyError(ManipcatError):
-    """A robot's legs could not be closed at a regular configuration."""
+class AssemblyError(InputFormatError):
+    """A robot of the library cannot be built: its leg is not in SerRobLib, or its
+    legs do not close."""
 
     kind = "assembly-failed"
 
@@ -465,6 +467,15 @@ class LegJoint:
     theta: float
     d: float
 
+    @cached_property
+    def fixed(self) -> FloatArray:
+        """``Rz(beta) Tz(b) Rx(alpha) Tx(a)`` ``(4, 4)``: the part the variable leaves."""
+        T = _frame(_rz(self.beta) @ _rx(self.alpha), np.zeros(3))
+        T[:3, 3] = _rz(self.beta) @ (
+            np.array([0.0, 0.0, self.b]) + _rx(self.alpha) @ np.array([self.a, 0.0, 0.0])
+        )
+        return T
+
 
 def free_angles(row: SerRobLibRow) -> list[str]:
     """The leg's free alpha/theta symbols, in the order the angle codes follow."""
@@ -554,22 +565,30 @@ def end_effector_axis(row: SerRobLibRow) -> FloatArray:
 
 
 def _leg_frames(
-    joints: Sequence[LegJoint], base: FloatArray, q: FloatArray
+    joints: Sequence[LegJoint], bases: FloatArray, qs: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
-    """The leg's joint axes at ``q``: origins ``(n, 3)`` and z directions ``(n, 3)``."""
-    T = base.copy()
-    origins = np.empty((len(joints), 3))
-    axes = np.empty((len(joints), 3))
-    for k, (joint, qk) in enumerate(zip(joints, q, strict=True)):
-        theta = joint.theta + (qk if joint.type == "R" else 0.0)
-        d = joint.d + (qk if joint.type == "P" else 0.0)
-        R = _rz(joint.beta) @ _rx(joint.alpha) @ _rz(theta)
-        t = _rz(joint.beta) @ (
-            np.array([0.0, 0.0, joint.b]) + _rx(joint.alpha) @ np.array([joint.a, 0.0, 0.0])
-        ) + R @ np.array([0.0, 0.0, d])
-        T = T @ _frame(R, t)
-        origins[k] = T[:3, 3]
-        axes[k] = T[:3, 2]
+    """Every leg's joint axes at its joint values: origins and z directions
+    ``(legs, n, 3)`` in base coordinates, from the base frames ``(legs, 4, 4)``
+    and the joint values ``qs`` ``(legs, n)`` (radians for R, metres for P)."""
+    legs = len(bases)
+    T = bases.copy()
+    origins = np.empty((legs, len(joints), 3))
+    axes = np.empty((legs, len(joints), 3))
+    for k, joint in enumerate(joints):
+        theta = joint.theta + (qs[:, k] if joint.type == "R" else 0.0)
+        d = joint.d + (qs[:, k] if joint.type == "P" else 0.0)
+        moving = np.zeros((legs, 4, 4))
+        c, s_ = np.cos(theta), np.sin(theta)
+        moving[:, 0, 0] = c
+        moving[:, 0, 1] = -s_
+        moving[:, 1, 0] = s_
+        moving[:, 1, 1] = c
+        moving[:, 2, 2] = 1.0
+        moving[:, 2, 3] = d
+        moving[:, 3, 3] = 1.0
+        T = T @ joint.fixed @ moving
+        origins[:, k] = T[:, :3, 3]
+        axes[:, k] = T[:, :3, 2]
     return origins, axes
 
 
@@ -634,42 +653,47 @@ def _residual_and_jacobian(
     Per leg: its last frame's origin minus its coupling point (``points[i]`` in
     platform coordinates), and, unless ``directions`` is ``None``, the last joint's
     axis crossed with its coupling direction ``directions[i]`` (zero when they are
-    parallel, either sense: an axis is a line).
+    parallel, either sense: an axis is a line). Rows leg by leg, columns the joint
+    values leg by leg, then the pose coordinates.
     """
     legs, n = qs.shape
     per_leg = 3 if directions is None else 6
-    r = np.zeros(legs * per_leg)
-    J = np.zeros((legs * per_leg, legs * n + len(pose)))
-    for i in range(legs):
-        origins, axes = _leg_frames(joints, bases[i], qs[i])
-        tip, z = origins[-1], axes[-1]
-        b_world = rotation @ points[i]
-        rows = slice(i * per_leg, i * per_leg + 3)
-        r[rows] = tip - (position + b_world)
-        for k, joint in enumerate(joints):
-            col = i * n + k
-            if joint.type == "R":
-                J[rows, col] = np.cross(axes[k], tip - origins[k])
-            else:
-                J[rows, col] = axes[k]
+    origins, axes = _leg_frames(joints, bases, qs)
+    tip, z = origins[:, -1], axes[:, -1]  # (legs, 3)
+    b_world = points @ rotation.T
+    revolute = np.array([j.type == "R" for j in joints])
+    # d tip / d q: z_k x (tip - o_k) for R, z_k for P         (legs, n, 3)
+    d_tip = np.where(revolute[None, :, None], cross(axes, tip[:, None] - origins), axes)
+    blocks = np.zeros((legs, per_leg, legs, n))
+    blocks[np.arange(legs), :3, np.arange(legs)] = d_tip.transpose(0, 2, 1)
+    pose_part = np.zeros((legs, per_leg, len(pose)))
+    residual = np.zeros((legs, per_leg))
+    residual[:, :3] = tip - (position + b_world)
+    for c, coord in enumerate(pose):
+        if coord < 3:
+            pose_part[:, coord, c] = -1.0
+        else:  # d(R b)/dw = -[R b]x, and the residual carries -R b
+            pose_part[:, :3, c] = _unit_cross(coord - 3, b_world)
+    if directions is not None:
+        t = directions @ rotation.T  # (legs, 3)
+        residual[:, 3:] = cross(z, t)
+        # d(z x t)/dq = (z_k x z) x t for R, 0 for P
+        d_axis = np.where(revolute[None, :, None], cross(cross(axes, z[:, None]), t[:, None]), 0.0)
+        blocks[np.arange(legs), 3:, np.arange(legs)] = d_axis.transpose(0, 2, 1)
         for c, coord in enumerate(pose):
-            col = legs * n + c
-            if coord < 3:
-                J[rows, col] = -np.eye(3)[coord]
-            else:  # d(R b)/dw = -[R b]x, and the residual carries -R b
-                J[rows, col] = _skew(b_world)[:, coord - 3]
-        if directions is not None:
-            t = rotation @ directions[i]
-            rot = slice(i * per_leg + 3, i * per_leg + 6)
-            r[rot] = np.cross(z, t)
-            for k, joint in enumerate(joints):
-                if joint.type == "R":
-                    J[rot, i * n + k] = np.cross(np.cross(axes[k], z), t)
-            turn = -(_skew(z) @ _skew(t))
-            for c, coord in enumerate(pose):
-                if coord >= 3:
-                    J[rot, legs * n + c] = turn[:, coord - 3]
-    return r, J
+            if coord >= 3:  # d(z x t)/dw = z x (w x t)
+                pose_part[:, 3:, c] = cross(z, -_unit_cross(coord - 3, t))
+    J = np.concatenate(
+        [blocks.reshape(legs * per_leg, legs * n), pose_part.reshape(legs * per_leg, -1)], axis=1
+    )
+    return residual.reshape(-1), J
+
+
+def _unit_cross(axis: int, v: FloatArray) -> FloatArray:
+    """``-(e_axis x v)`` for vectors ``v`` ``(..., 3)``: the column ``axis`` of ``[v]x``."""
+    e = np.zeros(3)
+    e[axis] = 1.0
+    return -cross(e, v)
 
 
 def _seed(name: str) -> int:
@@ -881,24 +905,25 @@ def _close_from_starts(
     size = dims.base_radius + dims.platform_radius + sum(abs(j.a) + abs(j.d) for j in joints)
     spread = np.array([math.pi if j.type == "R" else 0.3 for j in joints])
     moving = 2 if robot.motion.startswith("2") else 3  # the height of a planar one is free
+    n = len(joints)
     for start in range(starts):
-        qs = np.tile(generic, (robot.legs, 1))
+        # every leg its own guess: a configuration where the legs repeat one
+        # another's joint values is special (often singular) by its symmetry
+        qs = np.tile(generic, (robot.legs, 1)) + rng.uniform(-1.0, 1.0, (robot.legs, n)) * spread
         position = np.array([0.0, 0.0, dims.height])
-        if start:
-            qs = qs + rng.uniform(-1.0, 1.0, qs.shape) * spread
-            position[:moving] += rng.normal(0.0, 0.2, moving)
+        position[:moving] += rng.normal(0.0, 0.2, moving)
         found = close_loops(
             joints, bases, points, directions, robot.motion, qs, position, tol=1e-12 * size
         )
         if found is None:
             continue
         qs, position, rotation, err = found
-        frames = [_leg_frames(joints, bases[i], qs[i]) for i in range(robot.legs)]
+        origins, axes = _leg_frames(joints, bases, qs)
         yield (
             start,
             Assembly(
-                origins=tuple(f[0] for f in frames),
-                axes=tuple(f[1] for f in frames),
+                origins=tuple(origins),
+                axes=tuple(axes),
                 platform_position=position,
                 platform_rotation=rotation,
                 start=start,
@@ -1040,7 +1065,7 @@ def iter_documents(
     path: str | Path,
     *,
     serroblib: str | Path | None = None,
-    on_error: Callable[[str, ManipcatError], None] | None = None,
+    on_error: Callable[[str, InputFormatError], None] | None = None,
     dims: Dimensions | None = None,
     options: MobilityOptions | None = None,
 ) -> Iterator[tuple[str, dict[str, Any]]]:
@@ -1079,6 +1104,11 @@ def iter_documents(
                 number = document["metadata"]["parroblib"].get("actuation")
                 yield (f"{position}#A{number}" if number else position), document
         except ManipcatError as exc:
+            error = (
+                exc
+                if isinstance(exc, InputFormatError)
+                else AssemblyError(f"{robot.name}: {exc}", exc.problems)
+            )
             if on_error is None:
-                raise
-            on_error(position, exc)
+                raise error from None
+            on_error(position, error)
