@@ -8,6 +8,8 @@ API::
     form.order        # the nodes of ``graph`` in canonical order
     certificate(graph)             # form.certificate
     canonical_mapping(form, other) # node -> node isomorphism of two forms, or None
+    LabelledGraph()                # a graph of labels only, in plain dicts: the same
+                                   # form as its nx.Graph, built faster
 
 Two undirected graphs (``nx.Graph`` or ``nx.MultiGraph``) get the same
 certificate, hence the same key, if and only if they are isomorphic with their
@@ -54,7 +56,7 @@ from collections.abc import Hashable, Iterable
 from dataclasses import dataclass
 from functools import lru_cache
 from json.encoder import encode_basestring
-from typing import Any
+from typing import Any, TypeAlias
 
 import networkx as nx
 
@@ -78,14 +80,15 @@ class CanonicalForm:
 
 
 def canonical_form(
-    graph: nx.Graph,
+    graph: AnyGraph,
     *,
     node_label: str | None = "label",
     edge_label: str | None = "label",
     deadline: float | None = None,
 ) -> CanonicalForm:
     """The canonical form of an undirected (multi)graph with node and edge labels
-    (the attributes ``node_label`` and ``edge_label``).
+    (the attributes ``node_label`` and ``edge_label``), or of a :class:`LabelledGraph`
+    (the same form as the ``nx.Graph`` of the same nodes, edges and labels).
 
     Raises ``ValueError`` for a directed graph and
     :class:`~catalog.errors.TimeBudgetExceededError` past ``deadline``.
@@ -162,18 +165,90 @@ class _Texts:
         return text
 
 
+class LabelledGraph:
+    """An undirected graph with one ``label`` a node and an edge, in plain dicts: what
+    :func:`canonical_form` reads of an ``nx.Graph`` labelled so, built in a fraction
+    of its time (for the graphs a design's keys are computed from).
+
+    ``add_node``, ``add_edge`` and ``remove_edge`` are those of ``nx.Graph`` (the
+    attributes other than ``label`` are dropped) and keep its order of nodes, of
+    neighbours and so of edges: insertion order, an edge removed and added again
+    last. A node added by an edge alone has the label None, as in ``nx.Graph``.
+    """
+
+    __slots__ = ("_adj", "_node")
+
+    def __init__(self) -> None:
+        self._node: dict[Hashable, Any] = {}
+        self._adj: dict[Hashable, dict[Hashable, Any]] = {}
+
+    def add_node(self, node: Hashable, **attr: Any) -> None:
+        if node not in self._node:
+            self._adj[node] = {}
+            self._node[node] = attr.get("label")
+        elif "label" in attr:
+            self._node[node] = attr["label"]
+
+    def add_edge(self, u: Hashable, v: Hashable, **attr: Any) -> None:
+        adj = self._adj
+        if u not in adj:
+            adj[u] = {}
+            self._node[u] = None
+        if v not in adj:
+            adj[v] = {}
+            self._node[v] = None
+        if v in adj[u] and "label" not in attr:
+            return
+        label = attr.get("label")
+        adj[u][v] = label
+        adj[v][u] = label
+
+    def remove_edge(self, u: Hashable, v: Hashable) -> None:
+        del self._adj[u][v]
+        if u != v:
+            del self._adj[v][u]
+
+    def is_directed(self) -> bool:
+        return False
+
+    def number_of_nodes(self) -> int:
+        return len(self._node)
+
+    def number_of_edges(self) -> int:
+        adj = self._adj
+        ends = sum(len(neighbours) for neighbours in adj.values())
+        loops = sum(1 for u, neighbours in adj.items() if u in neighbours)
+        return (ends + loops) // 2
+
+
+#: what :func:`canonical_form` takes: a networkx graph or a :class:`LabelledGraph`
+AnyGraph: TypeAlias = "nx.Graph | LabelledGraph"
+
+
 def _edges(
-    graph: nx.Graph, index: dict[Hashable, int], label: str | None
+    graph: AnyGraph, index: dict[Hashable, int], label: str | None
 ) -> list[tuple[int, int, Any]]:
     """``(u, v, value of label)`` of each edge of ``graph.edges(data=label)`` (the value
     None without a label), in its order, the nodes by their ``index``; read off the
-    adjacency of a plain ``nx.Graph`` without the views."""
+    adjacency of a plain ``nx.Graph`` (or a :class:`LabelledGraph`) without the views."""
+    if isinstance(graph, LabelledGraph):
+        plain = label == "label"
+        out: list[tuple[int, int, Any]] = []
+        seen: set[int] = set()
+        for u, neighbours in graph._adj.items():
+            i = index[u]
+            for v, value in neighbours.items():
+                k = index[v]
+                if k not in seen:
+                    out.append((i, k, value if plain else None))
+            seen.add(i)
+        return out
     if type(graph) is not nx.Graph:
         if label is None:
             return [(index[u], index[v], None) for u, v in graph.edges]
         return [(index[u], index[v], value) for u, v, value in graph.edges(data=label)]
-    out: list[tuple[int, int, Any]] = []
-    seen: set[int] = set()
+    out = []
+    seen = set()
     for u, neighbours in graph._adj.items():
         i = index[u]
         for v, data in neighbours.items():
@@ -202,13 +277,20 @@ class _Prepared:
     edge_index: dict[int, int]
 
     @classmethod
-    def of(cls, graph: nx.Graph, node_label: str | None, edge_label: str | None) -> _Prepared:
+    def of(cls, graph: AnyGraph, node_label: str | None, edge_label: str | None) -> _Prepared:
         text = _Texts()
-        nodes = list(graph._node) if type(graph) is nx.Graph else list(graph.nodes)
+        if isinstance(graph, LabelledGraph) or type(graph) is nx.Graph:
+            nodes = list(graph._node)
+        else:
+            nodes = list(graph.nodes)
         n = len(nodes)
         index = {v: i for i, v in enumerate(nodes)}
         if node_label is None:
             node_text = ["null"] * n
+        elif isinstance(graph, LabelledGraph):
+            values = list(graph._node.values()) if node_label == "label" else [None] * n
+            known = _TEXT_OF_STR.get
+            node_text = [(known(x) or text(x)) if type(x) is str else text(x) for x in values]
         elif type(graph) is nx.Graph:  # graph.nodes(data=node_label), without the view
             values = [data.get(node_label) for data in graph._node.values()]
             known = _TEXT_OF_STR.get  # what text() returns for a text it has written

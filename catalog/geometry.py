@@ -1104,6 +1104,10 @@ def _clusters(candidates: list[FloatArray], radius: float) -> list[list[FloatArr
 
 SetKey = tuple[tuple[int, ...], tuple[int, ...]]
 
+_CROSSING_TABLE = 256
+"""Up to this many lines :func:`concurrent_groups` tells which pairs are parallel once,
+for every set it checks."""
+
 
 def _maximal(keys: list[SetKey]) -> list[SetKey]:
     """The keys (distinct ``(lines, points)``) contained in no other, sorted.
@@ -1173,33 +1177,67 @@ def concurrent_groups(
     """
     n, m, q = _lines_and_points(line_n, line_m, points)
     clusters = _clusters(_crossing_points(n, m, tol) + list(q), tol.length)
+    length = tol.length
+    # members of many candidate points at once, in blocks of about _PAIR_BLOCK distances
+    block = max(1, _PAIR_BLOCK // max(1, len(n) + len(q)))
 
-    def members(x: FloatArray) -> SetKey:
-        on_lines = np.flatnonzero(_line_gaps(x, n, m) <= tol.length).tolist() if len(n) else []
-        at_points = np.flatnonzero(_norms(q - x) <= tol.length).tolist() if len(q) else []
-        return tuple(on_lines), tuple(at_points)
+    def members(xs: list[FloatArray]) -> list[SetKey]:
+        """The lines and points within ``tol.length`` of each point of ``xs``."""
+        out: list[SetKey] = []
+        for start in range(0, len(xs), block):
+            x = np.array(xs[start : start + block])[:, None, :]
+            none: list[list[bool]] = [[]] * len(x)
+            on_lines = (_norms(cross(x, n) - m) <= length).tolist() if len(n) else none
+            at_points = (_norms(q - x) <= length).tolist() if len(q) else none
+            for line_in, point_in in zip(on_lines, at_points, strict=True):
+                out.append(
+                    (
+                        tuple(i for i, near in enumerate(line_in) if near),
+                        tuple(k for k, near in enumerate(point_in) if near),
+                    )
+                )
+        return out
 
     crossing: dict[tuple[int, ...], bool] = {}
+    # for a few lines, which pairs are not parallel, once (what _has_crossing tells a set)
+    apart: list[BoolArray] = []
 
     def determined(ls: tuple[int, ...], ps: tuple[int, ...]) -> bool:
         if ps:
             return True
         if ls not in crossing:
-            crossing[ls] = _has_crossing(n[list(ls)], tol.angle)
+            if len(ls) < 2:
+                crossing[ls] = False
+            elif len(n) > _CROSSING_TABLE:
+                crossing[ls] = _has_crossing(n[list(ls)], tol.angle)
+            else:
+                if not apart:
+                    apart.append(_norms(cross(n[:, None, :], n)) > tol.angle)
+                crossing[ls] = bool(apart[0][np.ix_(ls, ls)].any())
         return crossing[ls]
 
+    # each cluster's point: its mean, then the least-squares point of its members until
+    # they are stable (8 rounds at most); the clusters go round by round together
+    xs = [np.mean(cluster, axis=0) for cluster in clusters]
+    keys = members(xs) if xs else []
+    active = list(range(len(clusters)))
+    for _ in range(8):
+        moving = [k for k in active if determined(*keys[k])]
+        if not moving:
+            break
+        solved = [
+            _common_point(n[list(ls)], m[list(ls)], q[list(ps)])
+            for ls, ps in (keys[k] for k in moving)
+        ]
+        active = []
+        for k, x, key in zip(moving, solved, members(solved), strict=True):
+            xs[k] = x
+            if key != keys[k]:
+                keys[k] = key
+                active.append(k)
+
     found: dict[SetKey, FloatArray] = {}
-    for cluster in clusters:
-        x = np.mean(cluster, axis=0)
-        ls, ps = members(x)
-        for _ in range(8):
-            if not determined(ls, ps):
-                break
-            x = _common_point(n[list(ls)], m[list(ls)], q[list(ps)])
-            new = members(x)
-            if new == (ls, ps):
-                break
-            ls, ps = new
+    for (ls, ps), x in zip(keys, xs, strict=True):
         if len(ls) + len(ps) >= 2 and (ls, ps) not in found and determined(ls, ps):
             found[(ls, ps)] = x
 

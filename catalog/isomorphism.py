@@ -43,12 +43,18 @@ import numpy as np
 from networkx.algorithms import isomorphism as nxiso
 from numpy.typing import NDArray
 
-from catalog.canonical import CanonicalForm, canonical_form, canonical_mapping
+from catalog.canonical import (
+    AnyGraph,
+    CanonicalForm,
+    LabelledGraph,
+    canonical_form,
+    canonical_mapping,
+)
 from catalog.errors import check_deadline, deadline_after
 from catalog.geometry import Tolerance
 from catalog.model import Design, JointType
 from catalog.topology.constraints import Annotations, annotate
-from catalog.topology.graph import composition_graph
+from catalog.topology.graph import GraphBuilder, add_composition, composition_graph
 
 Level = Literal["composition", "topology"]
 T = TypeVar("T")
@@ -79,8 +85,15 @@ def topology_graph(
     """The labelled topology graph: composition plus constraint annotations."""
     ann = annotations if annotations is not None else annotate(design)
     graph = composition_graph(design, actuation=actuation)
+    _add_annotations(graph, design, ann)
+    return graph
+
+
+def _add_annotations(graph: GraphBuilder, design: Design, ann: Annotations) -> None:
+    """Turn the composition in ``graph`` into the topology graph (:func:`topology_graph`)."""
+    universal = {j.id for j in design.joints if j.type is JointType.U}
     for joint in design.joints:
-        if joint.type is JointType.U:  # its two axes, each on the side of its link
+        if joint.id in universal:  # its two axes, each on the side of its link
             node = ("joint", joint.id)
             for k, lid in enumerate(joint.links, start=1):
                 axis = ("axis", f"{joint.id}#{k}")
@@ -88,29 +101,51 @@ def topology_graph(
                 graph.add_node(axis, label="axis")
                 graph.add_edge(node, axis, label="")
                 graph.add_edge(axis, ("link", lid), label="")
+
+    def axis_node(name: str) -> tuple[str, str]:  # _axis_node, the U joints looked up once
+        if "#" in name and name.split("#", 1)[0] in universal:
+            return ("axis", name)
+        return ("joint", name)
+
+    add_node, add_edge = graph.add_node, graph.add_edge
     for r in ann.relations:
         rel = ("relation", f"{r.axes[0]}|{r.axes[1]}")
-        graph.add_node(rel, label=f"relation:{r.relation}")
+        add_node(rel, label=f"relation:{r.relation}")
         for name in r.axes:
-            graph.add_edge(rel, _axis_node(design, name), label="")
+            add_edge(rel, axis_node(name), label="")
     for s in ann.sets:
         node = ("set", f"{s.relation}:{','.join(s.axes)}")
-        graph.add_node(node, label=f"set:{s.relation}")
+        add_node(node, label=f"set:{s.relation}")
         for name in s.axes:
-            graph.add_edge(node, _axis_node(design, name), label="")
+            add_edge(node, axis_node(name), label="")
     for i, m in enumerate(ann.metric):
         node = ("metric", str(i))
         kinds = sorted(kind for kind, _, _ in m.quantities)
-        graph.add_node(node, label="metric:" + ",".join(kinds))
+        add_node(node, label="metric:" + ",".join(kinds))
         for q, (kind, axes, value) in enumerate(m.quantities):
             term = ("term", f"{i}.{q}")
             constant = f"={value:.9g}" if kind == "value" else ""
-            graph.add_node(term, label=f"term:{kind}{constant}")
-            graph.add_edge(node, term, label="")
+            add_node(term, label=f"term:{kind}{constant}")
+            add_edge(node, term, label="")
             for position, name in enumerate(axes):
                 # offset(a, b, c) is symmetric in a and c: the middle axis is marked
                 mark = "mid" if kind == "offset" and position == 1 else ""
-                graph.add_edge(term, _axis_node(design, name), label=mark)
+                add_edge(term, axis_node(name), label=mark)
+
+
+def _labelled_graph(
+    design: Design, level: Level, actuation: bool, annotations: Annotations | None
+) -> LabelledGraph:
+    """:func:`level_graph` as a :class:`~catalog.canonical.LabelledGraph` (the labels
+    only, the same order: the same canonical form), for the keys."""
+    graph = LabelledGraph()
+    add_composition(graph, design, actuation=actuation)
+    if level == "topology":
+        _add_annotations(
+            graph, design, annotations if annotations is not None else annotate(design)
+        )
+    elif level != "composition":
+        raise ValueError(f"unknown level {level!r} (expected one of {', '.join(LEVELS)})")
     return graph
 
 
@@ -129,7 +164,7 @@ def level_graph(
     raise ValueError(f"unknown level {level!r} (expected one of {', '.join(LEVELS)})")
 
 
-def graph_form(graph: nx.Graph, *, deadline: float | None = None) -> CanonicalForm:
+def graph_form(graph: AnyGraph, *, deadline: float | None = None) -> CanonicalForm:
     """The canonical form of a labelled graph (node and edge attribute ``label``).
 
     Raises :class:`~catalog.errors.TimeBudgetExceededError` past ``deadline`` (a
@@ -139,7 +174,7 @@ def graph_form(graph: nx.Graph, *, deadline: float | None = None) -> CanonicalFo
 
 
 def graph_key(
-    graph: nx.Graph, *, deadline: float | None = None, form: CanonicalForm | None = None
+    graph: AnyGraph, *, deadline: float | None = None, form: CanonicalForm | None = None
 ) -> str:
     """The key of a labelled graph (node and edge attribute ``label``):
     ``canon-1:<nodes>:<edges>:<SHA-256 of the canonical form>``, equal for two
@@ -210,7 +245,7 @@ class LevelForm:
     order: tuple[str | None, ...]
 
     @classmethod
-    def of(cls, graph: nx.Graph, form: CanonicalForm) -> LevelForm:
+    def of(cls, graph: AnyGraph, form: CanonicalForm) -> LevelForm:
         order = tuple(
             str(node[1]) if isinstance(node, tuple) and node[0] in ("joint", "link") else None
             for node in form.order
@@ -246,11 +281,17 @@ def design_forms(
     """
     deadline = deadline_after(time_budget)
     ann = annotate(design)
+    # with no joint actuated a level's graphs with and without actuation are one
+    unactuated = not any(joint.actuated for joint in design.joints)
+    done: dict[Level, LevelForm] = {}
     out: dict[str, LevelForm] = {}
     for name in names:
         level, actuation = FORMS[name]
-        graph = level_graph(design, level, actuation=actuation, annotations=ann)
-        out[name] = LevelForm.of(graph, graph_form(graph, deadline=deadline))
+        if unactuated and level in done:
+            out[name] = done[level]
+            continue
+        graph = _labelled_graph(design, level, actuation, ann)
+        out[name] = done[level] = LevelForm.of(graph, graph_form(graph, deadline=deadline))
     return out
 
 
@@ -274,12 +315,12 @@ def search_query(
 ) -> SearchQuery:
     """The :class:`SearchQuery` of ``design`` at ``level``."""
     name = form_name(level, actuation)
-    graph = level_graph(design, level, actuation=actuation)
+    graph = _labelled_graph(design, level, actuation, None)
     form = graph_form(graph, deadline=deadline)
     key = graph_key(graph, form=form)
     if name in INDEXED:
         return SearchQuery(name, key, form, name, key)
-    composition = level_graph(design, "composition", actuation=False)
+    composition = _labelled_graph(design, "composition", False, None)
     bucket_key = graph_key(composition, deadline=deadline)
     return SearchQuery(name, key, form, "composition_unactuated", bucket_key)
 

@@ -1241,15 +1241,22 @@ def _connected(links: Mapping[str, None], joints: Sequence[Joint]) -> bool:
 
 def _universal_joint_problems(design: Design, paths: list[str]) -> list[Problem]:
     tol = design.tolerance()
+    universal = [
+        (joint, path)
+        for joint, path in zip(design.joints, paths, strict=True)
+        if joint.type is JointType.U and joint.axes is not None
+    ]
+    if not universal:
+        return []
+    # the two axes of every U joint as lines, the pairs related at once
+    axes = [axis for joint, _ in universal for axis in joint.axes or ()]
+    points = [axis.point for axis in axes if axis.point is not None]
+    assert len(points) == len(axes)
+    lines = geometry.plucker([a.direction for a in axes], points)
+    pairs = [(2 * k, 2 * k + 1) for k in range(len(universal))]
+    relations = geometry.pair_relations(lines[:, :3], lines[:, 3:], pairs, tol)
     problems = []
-    for joint, path in zip(design.joints, paths, strict=True):
-        if joint.type is not JointType.U or joint.axes is None:
-            continue
-        a, b = joint.axes
-        assert a.point is not None and b.point is not None
-        la = geometry.plucker(a.direction, a.point)
-        lb = geometry.plucker(b.direction, b.point)
-        rel = geometry.line_relation(la[:3], la[3:], lb[:3], lb[3:], tol)
+    for (joint, path), rel in zip(universal, relations, strict=True):
         if rel is not geometry.Relation.PERPENDICULAR_INTERSECTING:
             problems.append(
                 Problem(

@@ -20,9 +20,10 @@ from databases import DatabaseFactory, new_database, postgres_admin
 from sqlalchemy import Engine, text
 
 from catalog.catalogue import Catalogue, ImportInterruptedError
-from catalog.catalogue.entry import Preparer, pool_size
+from catalog.catalogue.entry import Preparer
 from catalog.errors import InputFormatError
 from catalog.kinematics.motion import MobilityOptions
+from catalog.parallel import pool_size
 from catalog.store import Repository, make_engine, upgrade
 from catalog.store.repository import DERIVED
 

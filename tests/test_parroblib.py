@@ -350,3 +350,10 @@ def test_import_stores_each_actuation_with_the_library_s_metadata(
     [error] = again["errors"]
     assert error["position"].endswith("sym_3T0R_list.csv:2")
     assert "S4PRRR9 is not in the SerRobLib tables" in error["message"]
+
+
+def test_a_pool_of_processes_builds_the_same_designs_in_the_same_order() -> None:
+    alone = list(pl.iter_documents(ROOT / "sym_2T1R", workers=1))
+    pooled = list(pl.iter_documents(ROOT / "sym_2T1R", workers=2))
+    assert pooled == alone
+    assert [p.rsplit(":", 1)[1] for p, _ in alone][:4] == ["2#A1", "2#A2", "3#A1", "3#A2"]

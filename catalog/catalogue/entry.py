@@ -18,10 +18,6 @@ from __future__ import annotations
 
 import itertools
 import json
-import multiprocessing
-import multiprocessing.connection
-import os
-import threading
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
@@ -37,6 +33,7 @@ from catalog.isomorphism import INDEXED, KEY_ALGORITHM, LevelForm, design_forms
 from catalog.kinematics.motion import MobilityOptions
 from catalog.limits import STORED_LIMITS, Limits
 from catalog.model import Design, canonical_json, content_hash
+from catalog.parallel import pool_size, process_pool
 
 Position = int | str
 
@@ -210,32 +207,6 @@ def prepare_batch(
     return out
 
 
-def _leave_with_parent() -> None:
-    """In a worker: exit as soon as the process that started the pool is gone (a
-    server killed with SIGKILL leaves no idle workers behind)."""
-    parent = multiprocessing.parent_process()
-    if parent is None:
-        return
-
-    def watch() -> None:
-        multiprocessing.connection.wait([parent.sentinel])
-        os._exit(0)
-
-    threading.Thread(target=watch, name="manipcat-parent-watch", daemon=True).start()
-
-
-def pool_size(workers: int | None) -> int:
-    """The processes of a :class:`Preparer`: ``workers``, or one a core (at least 1)."""
-    if workers is None:
-        try:
-            return max(1, len(os.sched_getaffinity(0)))
-        except AttributeError:  # not on Linux
-            return max(1, os.cpu_count() or 1)
-    if workers < 1:
-        raise ValueError("workers must be at least 1")
-    return workers
-
-
 class Preparer:
     """Prepares the batches of an import (:func:`prepare_batch`), in order.
 
@@ -253,10 +224,7 @@ class Preparer:
 
     def _executor(self) -> ProcessPoolExecutor:
         if self._pool is None:
-            context = multiprocessing.get_context("spawn")
-            self._pool = ProcessPoolExecutor(
-                self.workers, mp_context=context, initializer=_leave_with_parent
-            )
+            self._pool = process_pool(self.workers)
         return self._pool
 
     def map(

@@ -67,21 +67,38 @@ from catalog.io.serroblib import (
     symbol_kind,
 )
 from catalog.kinematics.motion import MobilityOptions, analyze_mobility
+from catalog.parallel import ordered_map, pool_size, process_pool
 
 __all__ = [
     "MOTION_FLAGS",
+    "POINT_ONLY",
     "REFERENCE",
     "Actuation",
+    "Agreement",
     "Assembly",
     "AssemblyError",
     "Dimensions",
+    "Job",
+    "LegJoint",
     "Robot",
+    "agreement",
     "assemble",
+    "assembly_document",
     "base_frames",
+    "build",
+    "close_loops",
+    "end_effector_axis",
+    "free_angles",
+    "free_lengths",
+    "groups_agree",
+    "iter_documents",
+    "leg_groups",
     "leg_joints",
     "platform_frames",
     "read_actuations",
+    "read_robot_list",
     "read_robots",
+    "robot_documents",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -1061,6 +1078,53 @@ def robot_documents(
             yield assembly_document(robot, actuation, joints, assembly, codes, assembly.dimensions)
 
 
+#: One robot to build: the robot, its leg (``None`` when SerRobLib has none), its
+#: actuations, the dimensions and the options of the regularity check.
+Job = tuple[Robot, SerRobLibRow | None, list[Actuation], Dimensions | None, MobilityOptions | None]
+
+
+def build(job: Job) -> tuple[str, list[tuple[str, dict[str, Any]]], str | None]:
+    """One robot's list position, its ``(position, document)`` pairs, and the
+    reason it cannot be built (``None`` when it can).
+
+    A plain function of plain data, so that a process pool can run it.
+    """
+    robot, row, listed, dims, options = job
+    position = f"{robot.file}:{robot.line}"
+    try:
+        if row is None:
+            raise AssemblyError(
+                f"{robot.name}: its leg {robot.leg_chain} is not in the SerRobLib tables"
+            )
+        out = []
+        for document in robot_documents(robot, row, listed, dims, options):
+            number = document["metadata"]["parroblib"].get("actuation")
+            out.append(((f"{position}#A{number}" if number else position), document))
+        return position, out, None
+    except ManipcatError as exc:
+        reason = str(exc) if isinstance(exc, InputFormatError) else f"{robot.name}: {exc}"
+        return position, [], reason
+
+
+def _jobs(
+    root: Path,
+    legs: dict[str, SerRobLibRow],
+    dims: Dimensions | None,
+    options: MobilityOptions | None,
+) -> Iterator[Job]:
+    actuations: dict[str, list[Actuation]] = {}
+    families: set[tuple[str, str]] = set()
+    for robot in read_robots(root):
+        if (robot.motion, robot.family) not in families:
+            families.add((robot.motion, robot.family))
+            table = Path(robot.file).parent / robot.family / "actuation.csv"
+            if table.is_file():
+                for actuation in read_actuations(table):
+                    actuations.setdefault(actuation.robot, []).append(actuation)
+        listed = actuations.get(robot.name, [])
+        yield robot, legs.get(robot.leg_chain), listed, dims, options
+
+
 def iter_documents(
     path: str | Path,
     *,
@@ -1068,47 +1132,127 @@ def iter_documents(
     on_error: Callable[[str, InputFormatError], None] | None = None,
     dims: Dimensions | None = None,
     options: MobilityOptions | None = None,
+    workers: int | None = None,
 ) -> Iterator[tuple[str, dict[str, Any]]]:
     """``(position, document)`` for every robot and actuation under ``path`` (see
-    :func:`read_robots`), the legs read from the SerRobLib tables ``serroblib``
-    (default: the copy the package carries). The position is
+    :func:`read_robots`), in the library's order, the legs read from the SerRobLib
+    tables ``serroblib`` (default: the copy the package carries). The position is
     ``<list file>:<line>#A<k>``.
 
-    A robot that cannot be built (its leg is not in SerRobLib, its legs do not
-    close) is passed to ``on_error(position, error)`` and the next one is read;
-    without ``on_error`` the error is raised.
+    The robots are assembled in ``workers`` processes (default one a core;
+    :mod:`catalog.parallel`), a few robots ahead of the one handed out; a single
+    robot, or ``workers=1``, in this process. A robot that cannot be built (its
+    leg is not in SerRobLib, its legs do not close) is passed to
+    ``on_error(position, error)`` and the next one is read; without ``on_error``
+    the error is raised.
     """
     from catalog.resources import serroblib_dir
 
     legs = {row.name: row for row in read_tables(serroblib or serroblib_dir())}
-    root = Path(path)
-    actuations: dict[str, list[Actuation]] = {}
-    families: dict[tuple[str, str], bool] = {}
-    for robot in read_robots(root):
-        family_key = (robot.motion, robot.family)
-        if family_key not in families:
-            table = Path(robot.file).parent / robot.family / "actuation.csv"
-            families[family_key] = True
-            if table.is_file():
-                for actuation in read_actuations(table):
-                    actuations.setdefault(actuation.robot, []).append(actuation)
-        position = f"{robot.file}:{robot.line}"
-        row = legs.get(robot.leg_chain)
-        try:
-            if row is None:
-                raise AssemblyError(
-                    f"{robot.name}: its leg {robot.leg_chain} is not in the SerRobLib tables"
-                )
-            listed = actuations.get(robot.name, [])
-            for document in robot_documents(robot, row, listed, dims, options):
-                number = document["metadata"]["parroblib"].get("actuation")
-                yield (f"{position}#A{number}" if number else position), document
-        except ManipcatError as exc:
-            error = (
-                exc
-                if isinstance(exc, InputFormatError)
-                else AssemblyError(f"{robot.name}: {exc}", exc.problems)
-            )
-            if on_error is None:
-                raise error from None
-            on_error(position, error)
+    jobs = _jobs(Path(path), legs, dims, options)
+    size = pool_size(workers)
+    first = list(itertools.islice(jobs, 2))
+    pool = process_pool(size) if size > 1 and len(first) > 1 else None
+    try:
+        results = (
+            map(build, itertools.chain(first, jobs))
+            if pool is None
+            else ordered_map(pool, build, itertools.chain(first, jobs), ahead=4 * size)
+        )
+        for position, documents, failure in results:
+            if failure is not None:
+                error = AssemblyError(failure)
+                if on_error is None:
+                    raise error
+                on_error(position, error)
+            yield from documents
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+
+
+# ---------------------------------------------------------------------------
+# Agreement with the library
+
+
+@dataclass(frozen=True)
+class Agreement:
+    """What the numeric core found of one imported robot against what the library says.
+
+    ``relation`` compares the motion found with the folder's: ``equal``, ``more``
+    (as many translations and rotations or more: the library's model enforces all
+    closure components and cannot see a motion beyond the one it was synthesised
+    for), ``less``, or ``other``; ``groups`` whether the legs' parallel-axis groups
+    hold the list's (:func:`groups_agree`; ``None`` where the list gives none);
+    ``actuation`` whether holding the actuated joints holds the platform exactly
+    when the library's rank loss is 0 (``None`` unless the motions are equal).
+    """
+
+    robot: str
+    actuation_name: str
+    listed: str
+    found: str | None
+    relation: str
+    groups: bool | None
+    rank_loss: int | None
+    holds: bool | None
+    actuation: bool | None
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "robot": self.robot,
+            "actuation_name": self.actuation_name,
+            "listed": self.listed,
+            "found": self.found,
+            "relation": self.relation,
+            "groups": self.groups,
+            "rank_loss": self.rank_loss,
+            "holds": self.holds,
+            "actuation": self.actuation,
+        }
+
+
+def _motion_numbers(motion: str) -> tuple[int, int]:
+    m = re.fullmatch(r"(\d)T(\d)R", motion)
+    if m is None:
+        raise ValueError(f"not a motion type: {motion!r}")
+    return int(m.group(1)), int(m.group(2))
+
+
+def agreement(document: dict[str, Any], analysis: dict[str, Any]) -> Agreement:
+    """The :class:`Agreement` of an imported robot's document (its
+    ``metadata.parroblib``) and the analysis the catalogue stored for it (the keys
+    of ``manipcat analyze``)."""
+    info = document["metadata"]["parroblib"]
+    listed = str(info["motion"])
+    found = analysis.get("motion")
+    if found is None:
+        relation = "other"
+    elif found == listed:
+        relation = "equal"
+    else:
+        (t, r), (t2, r2) = _motion_numbers(listed), _motion_numbers(found)
+        relation = "more" if t2 >= t and r2 >= r else "less" if t2 <= t and r2 <= r else "other"
+    groups: bool | None = None
+    if info.get("joint_groups") is not None:
+        found_groups = [
+            leg_groups(np.array([j["axis"]["direction"] for j in leg["joints"]]))
+            for leg in document["legs"]
+        ]
+        groups = groups_agree(info["joint_groups"], found_groups)
+    rank_loss = info.get("rank_loss")
+    holds = (analysis.get("actuation") or {}).get("holds_end_effector")
+    agrees = None
+    if relation == "equal" and rank_loss is not None and holds is not None:
+        agrees = (rank_loss == 0) == bool(holds)
+    return Agreement(
+        robot=str(info["robot"]),
+        actuation_name=str(document["name"]),
+        listed=listed,
+        found=found,
+        relation=relation,
+        groups=groups,
+        rank_loss=rank_loss,
+        holds=holds,
+        actuation=agrees,
+    )

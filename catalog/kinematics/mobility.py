@@ -289,6 +289,13 @@ def _along(null: FloatArray, g: FloatArray) -> FloatArray | None:
     return u / norm if norm > 1e-3 * math.sqrt(float(g.dot(g))) else None
 
 
+def _unit_or_none(null: FloatArray, g: FloatArray) -> FloatArray | None:
+    """:func:`_along` where ``null`` is the identity (the projection of ``g`` is ``g``,
+    exactly): ``g`` made unit, the same numbers without the two products."""
+    norm = math.sqrt(float(g.dot(g)))
+    return g / norm if norm > 1e-3 * norm else None
+
+
 def follow_motion(
     mech: Mechanism,
     start: State,
@@ -320,8 +327,10 @@ def follow_motion(
         if deadline is not None and time.perf_counter() > deadline:
             raise TimeBudgetExceededError("the finite-mobility check ran past its time budget")
 
+    free = mech.n_loops == 0  # an open chain: every null space the identity, every q closed
+    toward = _unit_or_none if free else _along
     # every trial point at once: each probe direction at each step size
-    along = [(k, u) for k in range(count) if (u := _along(start.null, probes[k])) is not None]
+    along = [(k, u) for k in range(count) if (u := toward(start.null, probes[k])) is not None]
     trials = [(h, k, u) for h in steps for k, u in along]
     if not trials:
         return FiniteMotion(0, ())
@@ -344,10 +353,13 @@ def follow_motion(
         kept_pairs.append((n, st))
     # the rank must hold one step further along each point's own null space
     further: list[tuple[int, State, FloatArray]] = []
-    for n, st in kept_pairs:
-        if st.dof and (v := _along(st.null, probes[count + trials[n][1]])) is not None:
-            further.append((n, st, st.q + h_of[n] * L * v))
     holds: set[int] = set()
+    for n, st in kept_pairs:
+        if st.dof and (v := toward(st.null, probes[count + trials[n][1]])) is not None:
+            if free:  # the step closes, at the nullity of every point (the number of axes)
+                holds.add(n)
+            else:
+                further.append((n, st, st.q + h_of[n] * L * v))
     if further:
         check_time()
         q2, ok2 = project_many(mech, np.array([q for _, _, q in further]))

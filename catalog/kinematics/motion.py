@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -108,7 +109,7 @@ def _closed(mech: Mechanism, twists: FloatArray) -> bool:
         return True
     real = B.copy()
     real[:3] /= mech.scale  # back to physical twists for the bracket
-    first, second = np.triu_indices(k, 1)  # the pairs a < b, in order
+    first, second = _pairs(k)  # the pairs a < b, in order
     brackets = lie.bracket(real[:, first].T, real[:, second].T)  # (pairs, 6)
     brackets[:, :3] *= mech.scale
     brackets = brackets * mech.scale  # a bracket carries one more 1/length
@@ -117,6 +118,15 @@ def _closed(mech: Mechanism, twists: FloatArray) -> bool:
         if _norm(residual) > MOTION_TOL * max(1.0, _norm(br)):
             return False
     return True
+
+
+@lru_cache(maxsize=64)
+def _pairs(k: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """``np.triu_indices(k, 1)``, kept (read-only): the index pairs ``a < b`` of ``k``."""
+    first, second = np.triu_indices(k, 1)
+    first.flags.writeable = False
+    second.flags.writeable = False
+    return first, second
 
 
 def _norm(v: FloatArray) -> float:

@@ -17,13 +17,16 @@ from __future__ import annotations
 
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, TypeAlias
 
 import networkx as nx
 
+from catalog.canonical import LabelledGraph
 from catalog.model import JOINT_FREEDOM, Design, Joint, JointType, leg_letters
 
 Architecture = Literal["serial", "parallel", "hybrid", "closed", "open"]
+#: what the graph builders of this module and of :mod:`catalog.isomorphism` fill
+GraphBuilder: TypeAlias = "nx.Graph | LabelledGraph"
 
 
 def composition_graph(design: Design, *, actuation: bool = True) -> nx.Graph:
@@ -35,18 +38,25 @@ def composition_graph(design: Design, *, actuation: bool = True) -> nx.Graph:
     false: the composition without actuation), and ``""`` on the edges.
     """
     graph = nx.Graph(name=design.name, base=design.base, end_effector=design.end_effector)
+    add_composition(graph, design, actuation=actuation)
+    return graph
+
+
+def add_composition(graph: GraphBuilder, design: Design, *, actuation: bool = True) -> None:
+    """Add the nodes and edges of :func:`composition_graph` to ``graph`` (an empty
+    ``nx.Graph``, or a :class:`~catalog.canonical.LabelledGraph`, which keeps the
+    labels only), in the same order."""
+    add_node, add_edge = graph.add_node, graph.add_edge
     for link in design.links:
         role = design.role(link.id)
-        graph.add_node(("link", link.id), kind="link", role=role, label=f"link:{role}")
+        add_node(("link", link.id), kind="link", role=role, label=f"link:{role}")
     for joint in design.joints:
         node = ("joint", joint.id)
-        label = f"joint:{joint.type.value}" + ("*" if actuation and joint.actuated else "")
-        graph.add_node(
-            node, kind="joint", type=joint.type.value, actuated=joint.actuated, label=label
-        )
+        kind = joint.type.value
+        label = f"joint:{kind}*" if actuation and joint.actuated else f"joint:{kind}"
+        add_node(node, kind="joint", type=kind, actuated=joint.actuated, label=label)
         for side, lid in enumerate(joint.links):
-            graph.add_edge(node, ("link", lid), side=side, label="")
-    return graph
+            add_edge(node, ("link", lid), side=side, label="")
 
 
 def link_graph(design: Design) -> nx.MultiGraph:
@@ -191,6 +201,59 @@ def _joint_label(joint: Joint) -> Label:
     return ("J", leg_letters([(joint.type.value, joint.actuated)]))
 
 
+def _link_edges(design: Design) -> tuple[list[str], list[tuple[str, str, str, Joint]]]:
+    """The nodes of :func:`link_graph` and ``(u, v, joint id, joint)`` of each of its
+    edges, in the order of its ``nodes`` and ``edges(keys=True, data="joint")`` (node
+    by node, each edge once), read off plain dicts built in the same order."""
+    adj: dict[str, dict[str, dict[str, Joint]]] = {link.id: {} for link in design.links}
+    for joint in design.joints:
+        a, b = joint.links
+        for u in (a, b):
+            if u not in adj:
+                adj[u] = {}
+        keys = adj[a].get(b)
+        if keys is None:
+            keys = adj[a][b] = {}
+            adj[b][a] = keys
+        keys[joint.id] = joint
+    out: list[tuple[str, str, str, Joint]] = []
+    seen: set[str] = set()
+    for u, neighbours in adj.items():
+        for v, keys in neighbours.items():
+            if v not in seen:
+                out.extend((u, v, jid, joint) for jid, joint in keys.items())
+        seen.add(u)
+    return list(adj), out
+
+
+def _inner_components(
+    nodes: list[str], edges: list[tuple[str, str, str, Joint]], base: str, ee: str
+) -> list[set[str]]:
+    """The connected components of the link graph (``nodes``, ``edges``) without base
+    and end-effector, in the order of ``nx.connected_components`` (by their first
+    node)."""
+    near: dict[str, list[str]] = {node: [] for node in nodes}
+    for u, v, _, _ in edges:
+        near[u].append(v)
+        near[v].append(u)
+    outside = {base, ee}
+    seen: set[str] = set()
+    out: list[set[str]] = []
+    for start in near:
+        if start in outside or start in seen:
+            continue
+        component = {start}
+        stack = [start]
+        while stack:
+            for w in near[stack.pop()]:
+                if w not in component and w not in outside:
+                    component.add(w)
+                    stack.append(w)
+        seen |= component
+        out.append(component)
+    return out
+
+
 def legs(design: Design) -> tuple[list[Leg], list[tuple[str, ...]]]:
     """The legs of a design and its branches (pieces touching only base or only EE).
 
@@ -199,23 +262,18 @@ def legs(design: Design) -> tuple[list[Leg], list[tuple[str, ...]]]:
     if design.end_effector is None:
         return [], []
     base, ee = design.base, design.end_effector
-    graph = link_graph(design)
-    inner = graph.subgraph(n for n in graph.nodes if n not in (base, ee))
+    nodes, edges = _link_edges(design)
+    by_id = {j.id: j for j in reversed(design.joints)}  # the first of an id, as design.joint
     order = {j.id: i for i, j in enumerate(design.joints)}
     found: list[tuple[int, Leg]] = []
     branches: list[tuple[str, ...]] = []
-    for u, v, jid in graph.edges(keys=True):
+    for u, v, jid, _ in edges:
         if {u, v} == {base, ee}:
-            joint = design.joint(jid)
+            joint = by_id[jid]
             label = _render(_joint_label(joint))
             found.append((order[jid], Leg((jid,), (), True, label)))
-    for component in nx.connected_components(inner):
-        comp = set(component)
-        leg_edges = [
-            (u, v, k, d["joint"])
-            for u, v, k, d in graph.edges(keys=True, data=True)
-            if u in comp or v in comp
-        ]
+    for comp in _inner_components(nodes, edges, base, ee):
+        leg_edges = [edge for edge in edges if edge[0] in comp or edge[1] in comp]
         touches = {n for u, v, _, _ in leg_edges for n in (u, v)} & {base, ee}
         joint_ids = tuple(sorted((k for _, _, k, _ in leg_edges), key=order.__getitem__))
         if touches != {base, ee}:
@@ -223,9 +281,7 @@ def legs(design: Design) -> tuple[list[Leg], list[tuple[str, ...]]]:
             continue
         chain = _serial_order(leg_edges, base, ee)
         if chain is not None:
-            letters = leg_letters(
-                (design.joint(j).type.value, design.joint(j).actuated) for j in chain
-            )
+            letters = leg_letters((by_id[j].type.value, by_id[j].actuated) for j in chain)
             leg = Leg(tuple(chain), tuple(sorted(comp)), True, letters)
         else:
             labelled = [(u, v, _joint_label(j)) for u, v, _, j in leg_edges]
