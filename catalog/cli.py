@@ -1063,6 +1063,15 @@ def report(
         str | None, typer.Option(help="A substring of the name or a reference (any case).")
     ] = None,
     title: Annotated[str, typer.Option(help="The report's title.")] = "Classification report",
+    parroblib: Annotated[
+        bool,
+        typer.Option(
+            "--parroblib",
+            help="The report of the imported ParRobLib robots against the library instead "
+            "(json, csv or md): per motion-type folder, and every robot whose motion, "
+            "actuation or joint groups disagree.",
+        ),
+    ] = False,
     database_url: DatabaseUrl = None,
     as_json: JsonFlag = False,
 ) -> None:
@@ -1074,7 +1083,13 @@ def report(
     anything is written.
     """
     from catalog.classify import iter_report
+    from catalog.io.parroblib import AGREEMENT_FORMATS, agreement_report
 
+    if parroblib and fmt not in AGREEMENT_FORMATS:
+        raise typer.BadParameter(
+            f"the ParRobLib report is written as {', '.join(AGREEMENT_FORMATS)}, not {fmt!r}",
+            param_hint="--format",
+        )
     if fmt not in REPORT_FORMATS:
         raise typer.BadParameter(
             f"unknown format {fmt!r} (expected one of {', '.join(REPORT_FORMATS)})",
@@ -1100,7 +1115,11 @@ def report(
                 read += 1
                 yield record
 
-        pieces = iter_report(records(), cast("Any", fmt), title=title)
+        if parroblib:
+            triples = ((r.id, r.document, r.analysis) for r in records())
+            pieces = iter([agreement_report(triples, fmt)])
+        else:
+            pieces = iter_report(records(), cast("Any", fmt), title=title)
         first = next(pieces)  # every design read and every error raised: nothing written yet
         if output is not None:
             try:

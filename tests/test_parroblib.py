@@ -357,3 +357,38 @@ def test_a_pool_of_processes_builds_the_same_designs_in_the_same_order() -> None
     pooled = list(pl.iter_documents(ROOT / "sym_2T1R", workers=2))
     assert pooled == alone
     assert [p.rsplit(":", 1)[1] for p, _ in alone][:4] == ["2#A1", "2#A2", "3#A1", "3#A2"]
+
+
+def test_the_agreement_report_names_the_library_s_planar_actuations_that_cannot_hold(
+    new_database: DatabaseFactory,
+) -> None:
+    """The 2T1R folder: every motion is the folder's, and two actuations the library
+    calls valid cannot hold the platform: the revolute joint of R-P-P and of P-R-P
+    legs held, each leg keeps its two prismatic joints, so the platform still
+    translates in its plane."""
+    import json
+
+    url = new_database()
+    report = import_json(
+        "import", ROOT / "sym_2T1R", "--format", "parroblib", "--database-url", url
+    )
+    assert report["stored"] == 14
+    result = CliRunner().invoke(
+        app, ["report", "--parroblib", "--format", "md", "--database-url", url]
+    )
+    assert result.exit_code == 0, result.output
+    assert "| 2T1R | 14 | 14 | 0 | 0 | 0 | 0 of 0 | 12 of 14 |" in result.stdout
+    section = result.stdout.split("## Actuation against the rank loss (2)")[1]
+    assert "P3PRP1G1P1A2" in section
+    assert "P3RPP1G1P1A1" in section
+    as_json = CliRunner().invoke(
+        app, ["report", "--parroblib", "--format", "json", "--database-url", url]
+    )
+    found = json.loads(as_json.stdout)
+    assert found["summary"]["2T1R"]["actuation disagrees"] == 2
+    assert {d["actuation_name"] for d in found["disagreements"]} == {"P3PRP1G1P1A2", "P3RPP1G1P1A1"}
+    wrong = CliRunner().invoke(
+        app, ["report", "--parroblib", "--format", "html", "--database-url", url]
+    )
+    assert wrong.exit_code == 2
+    assert "the ParRobLib report is written as" in wrong.output

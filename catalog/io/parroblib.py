@@ -41,11 +41,14 @@ from __future__ import annotations
 
 import csv
 import hashlib
+import io
 import itertools
+import json
 import math
 import re
 import string
-from collections.abc import Callable, Iterator, Sequence
+from collections import Counter
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
@@ -70,6 +73,7 @@ from catalog.kinematics.motion import MobilityOptions, analyze_mobility
 from catalog.parallel import ordered_map, pool_size, process_pool
 
 __all__ = [
+    "AGREEMENT_FORMATS",
     "MOTION_FLAGS",
     "POINT_ONLY",
     "REFERENCE",
@@ -82,6 +86,7 @@ __all__ = [
     "LegJoint",
     "Robot",
     "agreement",
+    "agreement_report",
     "assemble",
     "assembly_document",
     "base_frames",
@@ -1256,3 +1261,119 @@ def agreement(document: dict[str, Any], analysis: dict[str, Any]) -> Agreement:
         holds=holds,
         actuation=agrees,
     )
+
+
+#: the formats of :func:`agreement_report`
+AGREEMENT_FORMATS = ("json", "csv", "md")
+
+_CLASSES = (
+    ("more", "More motion than the folder says"),
+    ("less", "Less motion than the folder says"),
+    ("other", "Another motion than the folder's"),
+    ("actuation", "Actuation against the rank loss"),
+    ("groups", "Joint groups not held"),
+)
+
+
+def _disagreements(found: Agreement) -> list[str]:
+    out = []
+    if found.relation != "equal":
+        out.append(found.relation)
+    if found.actuation is False:
+        out.append("actuation")
+    if found.groups is False:
+        out.append("groups")
+    return out
+
+
+def agreement_report(
+    items: Iterable[tuple[str, dict[str, Any], dict[str, Any]]], fmt: str = "md"
+) -> str:
+    """The report of the imported ParRobLib robots against the library.
+
+    ``items`` are ``(design id, document, stored analysis)`` of the catalogue's
+    designs; those without ``metadata.parroblib`` are skipped. ``fmt``: ``md`` (a
+    summary per motion-type folder, then one table per class of disagreement:
+    every robot whose motion found differs from its folder's, whose actuation
+    disagrees with its rank loss, or whose joint groups are not held), ``json``
+    (the summary and every disagreement) or ``csv`` (one row per disagreement).
+    Designs are listed by robot name, then actuation, whatever the order of
+    ``items``.
+    """
+    if fmt not in AGREEMENT_FORMATS:
+        raise ValueError(f"unknown format {fmt!r}: use {', '.join(AGREEMENT_FORMATS)}")
+    summary: dict[str, Counter[str]] = {}
+    rows: list[tuple[str, str, Agreement]] = []
+    for design_id, document, analysis in items:
+        if "parroblib" not in (document.get("metadata") or {}):
+            continue
+        found = agreement(document, analysis)
+        counts = summary.setdefault(found.listed, Counter())
+        counts["designs"] += 1
+        counts[f"motion {found.relation}"] += 1
+        if found.groups is not None:
+            counts["groups held" if found.groups else "groups not held"] += 1
+        if found.actuation is not None:
+            counts["actuation agrees" if found.actuation else "actuation disagrees"] += 1
+        for kind in _disagreements(found):
+            rows.append((kind, design_id, found))
+    rows.sort(key=lambda r: (r[0], r[2].actuation_name, r[1]))
+    folders = sorted(summary, key=lambda m: (_motion_numbers(m), m))
+    if fmt == "json":
+        return json.dumps(
+            {
+                "summary": {m: dict(sorted(summary[m].items())) for m in folders},
+                "disagreements": [
+                    {"kind": kind, "id": design_id, **found.as_dict()}
+                    for kind, design_id, found in rows
+                ],
+            },
+            indent=2,
+            sort_keys=True,
+        )
+    columns = ("kind", "id", "design", "robot", "listed", "found", "rank_loss", "holds")
+    if fmt == "csv":
+        out = io.StringIO()
+        writer = csv.writer(out, lineterminator="\r\n")
+        writer.writerow(columns)
+        for kind, design_id, f in rows:
+            writer.writerow(
+                [
+                    kind,
+                    design_id,
+                    f.actuation_name,
+                    f.robot,
+                    f.listed,
+                    f.found or "",
+                    "" if f.rank_loss is None else f.rank_loss,
+                    "" if f.holds is None else ("yes" if f.holds else "no"),
+                ]
+            )
+        return out.getvalue()
+    lines = ["# ParRobLib against the catalogue", ""]
+    lines.append(
+        "| folder | designs | motion equal | more | less | other | groups held | actuation agrees |"
+    )
+    lines.append("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for m in folders:
+        c = summary[m]
+        held = c["groups held"] + c["groups not held"]
+        agreed = c["actuation agrees"] + c["actuation disagrees"]
+        lines.append(
+            f"| {m} | {c['designs']} | {c['motion equal']} | {c['motion more']} | "
+            f"{c['motion less']} | {c['motion other']} | {c['groups held']} of {held} | "
+            f"{c['actuation agrees']} of {agreed} |"
+        )
+    for kind, heading in _CLASSES:
+        chosen = [(design_id, f) for k, design_id, f in rows if k == kind]
+        if not chosen:
+            continue
+        lines += ["", f"## {heading} ({len(chosen)})", ""]
+        lines.append("| design | id | listed | found | rank loss | holds |")
+        lines.append("| --- | --- | --- | --- | --- | --- |")
+        for design_id, f in chosen:
+            holds = "" if f.holds is None else ("yes" if f.holds else "no")
+            loss = "" if f.rank_loss is None else str(f.rank_loss)
+            cells = (f.actuation_name, f"`{design_id}`", f.listed, f.found or "", loss, holds)
+            lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
