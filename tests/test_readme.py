@@ -28,6 +28,8 @@ __all__ = ["postgres_admin", "postgres_database"]
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 PG_IN_README = "postgresql://postgres@127.0.0.1/manipcat"
+#: the files the tour writes in the working directory, written to the test's folder
+OUTPUTS = ("report.md", "ur5.urdf")
 
 
 def sessions() -> list[list[tuple[str, list[str]]]]:
@@ -100,8 +102,8 @@ def test_the_readme_has_a_tour():
 def test_tour_block(index: int, tmp_path: Path, request: pytest.FixtureRequest):
     steps = sessions()[index]
     env = base_env(tmp_path)
-    replace: dict[str, str] = {"-o report.md": f"-o {tmp_path / 'report.md'}"}
     text = " ".join(c for c, _ in steps)
+    replace = {name: str(tmp_path / name) for name in OUTPUTS if name in text}
     if PG_IN_README in text:
         url: str = request.getfixturevalue("postgres_database")
         replace[PG_IN_README] = url.replace("postgresql+psycopg://", "postgresql://")
@@ -109,11 +111,12 @@ def test_tour_block(index: int, tmp_path: Path, request: pytest.FixtureRequest):
             (c, [line.replace(PG_IN_README, replace[PG_IN_README]) for line in out])
             for c, out in steps
         ]
-    if "report.md" in text:
-        steps = [
-            (c, [line.replace("report.md", str(tmp_path / "report.md")) for line in out])
-            for c, out in steps
-        ]
+    for name in OUTPUTS:
+        if name in text:
+            steps = [
+                (c, [line.replace(name, str(tmp_path / name)) for line in out])
+                for c, out in steps
+            ]
     if not text.startswith("manipcat seed") and PG_IN_README not in text:
         seeded = subprocess.run(
             ["manipcat", "seed"], cwd=ROOT, env=env, capture_output=True, text=True, timeout=300
