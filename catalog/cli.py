@@ -1067,9 +1067,9 @@ def report(
         bool,
         typer.Option(
             "--parroblib",
-            help="The report of the imported ParRobLib robots against the library instead "
-            "(json, csv or md): per motion-type folder, and every robot whose motion, "
-            "actuation or joint groups disagree.",
+            help="The report of the imported ParRobLib robots against the library instead: "
+            "per motion-type folder, and every robot whose motion, actuation or joint "
+            "groups disagree (in HTML with their composition diagrams).",
         ),
     ] = False,
     database_url: DatabaseUrl = None,

@@ -387,8 +387,9 @@ def test_the_agreement_report_names_the_library_s_planar_actuations_that_cannot_
     found = json.loads(as_json.stdout)
     assert found["summary"]["2T1R"]["actuation disagrees"] == 2
     assert {d["actuation_name"] for d in found["disagreements"]} == {"P3PRP1G1P1A2", "P3RPP1G1P1A1"}
-    wrong = CliRunner().invoke(
+    page = CliRunner().invoke(
         app, ["report", "--parroblib", "--format", "html", "--database-url", url]
     )
-    assert wrong.exit_code == 2
-    assert "the ParRobLib report is written as" in wrong.output
+    assert page.exit_code == 0, page.output
+    assert page.stdout.count("<svg") == 2  # each disagreeing design's composition
+    assert "P3RPP1G1P1A1" in page.stdout

@@ -1264,7 +1264,7 @@ def agreement(document: dict[str, Any], analysis: dict[str, Any]) -> Agreement:
 
 
 #: the formats of :func:`agreement_report`
-AGREEMENT_FORMATS = ("json", "csv", "md")
+AGREEMENT_FORMATS = ("json", "csv", "md", "html")
 
 _CLASSES = (
     ("more", "More motion than the folder says"),
@@ -1296,18 +1296,22 @@ def agreement_report(
     summary per motion-type folder, then one table per class of disagreement:
     every robot whose motion found differs from its folder's, whose actuation
     disagrees with its rank loss, or whose joint groups are not held), ``json``
-    (the summary and every disagreement) or ``csv`` (one row per disagreement).
-    Designs are listed by robot name, then actuation, whatever the order of
-    ``items``.
+    (the summary and every disagreement), ``csv`` (one row per disagreement) or
+    ``html`` (the Markdown's tables as a standalone page, each disagreeing design
+    with its composition diagram). Designs are listed by robot name, then
+    actuation, whatever the order of ``items``.
     """
     if fmt not in AGREEMENT_FORMATS:
         raise ValueError(f"unknown format {fmt!r}: use {', '.join(AGREEMENT_FORMATS)}")
     summary: dict[str, Counter[str]] = {}
     rows: list[tuple[str, str, Agreement]] = []
+    documents: dict[str, dict[str, Any]] = {}
     for design_id, document, analysis in items:
         if "parroblib" not in (document.get("metadata") or {}):
             continue
         found = agreement(document, analysis)
+        if fmt == "html" and _disagreements(found):
+            documents[design_id] = document
         counts = summary.setdefault(found.listed, Counter())
         counts["designs"] += 1
         counts[f"motion {found.relation}"] += 1
@@ -1350,20 +1354,15 @@ def agreement_report(
                 ]
             )
         return out.getvalue()
+    if fmt == "html":
+        return _html_agreement(summary, folders, rows, documents)
     lines = ["# ParRobLib against the catalogue", ""]
     lines.append(
         "| folder | designs | motion equal | more | less | other | groups held | actuation agrees |"
     )
     lines.append("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for m in folders:
-        c = summary[m]
-        held = c["groups held"] + c["groups not held"]
-        agreed = c["actuation agrees"] + c["actuation disagrees"]
-        lines.append(
-            f"| {m} | {c['designs']} | {c['motion equal']} | {c['motion more']} | "
-            f"{c['motion less']} | {c['motion other']} | {c['groups held']} of {held} | "
-            f"{c['actuation agrees']} of {agreed} |"
-        )
+        lines.append("| " + " | ".join([m, *_summary_cells(summary[m])]) + " |")
     for kind, heading in _CLASSES:
         chosen = [(design_id, f) for k, design_id, f in rows if k == kind]
         if not chosen:
@@ -1377,3 +1376,78 @@ def agreement_report(
             cells = (f.actuation_name, f"`{design_id}`", f.listed, f.found or "", loss, holds)
             lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _summary_cells(counts: Counter[str]) -> list[str]:
+    held = counts["groups held"] + counts["groups not held"]
+    agreed = counts["actuation agrees"] + counts["actuation disagrees"]
+    return [
+        str(counts["designs"]),
+        str(counts["motion equal"]),
+        str(counts["motion more"]),
+        str(counts["motion less"]),
+        str(counts["motion other"]),
+        f"{counts['groups held']} of {held}",
+        f"{counts['actuation agrees']} of {agreed}",
+    ]
+
+
+def _html_agreement(
+    summary: dict[str, Counter[str]],
+    folders: list[str],
+    rows: list[tuple[str, str, Agreement]],
+    documents: dict[str, dict[str, Any]],
+) -> str:
+    from html import escape
+
+    from catalog.diagram import composition_svg
+
+    head = (
+        "folder",
+        "designs",
+        "motion equal",
+        "more",
+        "less",
+        "other",
+        "groups held",
+        "actuation agrees",
+    )
+    out = [
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        "<title>ParRobLib against the catalogue</title>",
+        "<style>body{font-family:system-ui,sans-serif;margin:2rem;max-width:80rem}"
+        "table{border-collapse:collapse;margin:1rem 0}td,th{border:1px solid #ccc;"
+        "padding:.3rem .6rem;text-align:left;vertical-align:top}"
+        "svg{max-width:28rem;height:auto}</style></head><body>",
+        "<h1>ParRobLib against the catalogue</h1>",
+        "<table><tr>" + "".join(f"<th>{escape(h)}</th>" for h in head) + "</tr>",
+    ]
+    for m in folders:
+        cells = [m, *_summary_cells(summary[m])]
+        out.append("<tr>" + "".join(f"<td>{escape(c)}</td>" for c in cells) + "</tr>")
+    out.append("</table>")
+    diagrams: dict[str, str] = {}
+    for kind, heading in _CLASSES:
+        chosen = [(design_id, f) for k, design_id, f in rows if k == kind]
+        if not chosen:
+            continue
+        out.append(f"<h2>{escape(heading)} ({len(chosen)})</h2>")
+        out.append(
+            "<table><tr><th>design</th><th>listed</th><th>found</th><th>rank loss</th>"
+            "<th>holds</th><th>composition</th></tr>"
+        )
+        for design_id, f in chosen:
+            if design_id not in diagrams:
+                diagrams[design_id] = composition_svg(load_design(documents[design_id])).strip()
+            holds = "" if f.holds is None else ("yes" if f.holds else "no")
+            loss = "" if f.rank_loss is None else str(f.rank_loss)
+            cells = [f"{f.actuation_name} ({design_id})", f.listed, f.found or "", loss, holds]
+            out.append(
+                "<tr>"
+                + "".join(f"<td>{escape(c)}</td>" for c in cells)
+                + f"<td>{diagrams[design_id]}</td></tr>"
+            )
+        out.append("</table>")
+    out.append("</body></html>")
+    return "\n".join(out) + "\n"
