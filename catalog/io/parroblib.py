@@ -67,6 +67,7 @@ from catalog.io.serroblib import (
     generic_value,
     parse_expression,
     read_tables,
+    semicolon_rows,
     symbol_kind,
 )
 from catalog.kinematics.motion import MobilityOptions, analyze_mobility
@@ -196,21 +197,8 @@ def _motion_of(folder: Path) -> str | None:
 
 
 def _rows(path: Path) -> Iterator[tuple[int, list[str]]]:
-    file = str(path)
-    try:
-        handle = open(path, encoding="utf-8-sig", newline="")  # noqa: SIM115
-    except OSError as exc:
-        raise InputFormatError(f"{file}: cannot read: {exc.strerror}") from None
-    with handle:
-        reader = csv.reader(handle, delimiter=";", strict=True)
-        try:
-            for cells in reader:
-                if any(c.strip() for c in cells):
-                    yield reader.line_num, [c.strip() for c in cells]
-        except csv.Error as exc:
-            raise _error(file, reader.line_num, f"not a readable table: {exc}") from None
-        except UnicodeDecodeError:
-            raise _error(file, reader.line_num + 1, "not UTF-8 text") from None
+    for line, cells in semicolon_rows(path):
+        yield line, [c.strip() for c in cells]
 
 
 def read_robot_list(path: str | Path) -> Iterator[Robot]:

@@ -69,6 +69,7 @@ __all__ = [
     "read_tables",
     "row_to_design",
     "row_to_document",
+    "semicolon_rows",
     "symbol_kind",
 ]
 
@@ -477,6 +478,30 @@ def _parse_row(file: str, line: int, cells: list[str], header: _Header) -> SerRo
     )
 
 
+def semicolon_rows(path: str | Path) -> Iterator[tuple[int, list[str]]]:
+    """``(line, cells)`` for every row of a semicolon-separated table that is not blank
+    (UTF-8, a byte-order mark allowed): the tables of SerRobLib and ParRobLib.
+
+    Raises :class:`~catalog.errors.InputFormatError` naming the file (and the line)
+    for a file that cannot be read, is not a table or is not UTF-8 text.
+    """
+    file = str(path)
+    try:
+        handle = open(path, encoding="utf-8-sig", newline="")  # noqa: SIM115
+    except OSError as exc:
+        raise InputFormatError(f"{file}: cannot read: {exc.strerror}") from None
+    with handle:
+        reader = csv.reader(handle, delimiter=";", strict=True)
+        try:
+            for cells in reader:
+                if any(c.strip() for c in cells):
+                    yield reader.line_num, cells
+        except csv.Error as exc:
+            raise _error(file, reader.line_num, f"not a readable table: {exc}") from None
+        except UnicodeDecodeError:
+            raise _error(file, reader.line_num + 1, "not UTF-8 text") from None
+
+
 def read_table(path: str | Path) -> Iterator[SerRobLibRow]:
     """The rows of one SerRobLib table, in file order.
 
@@ -487,32 +512,19 @@ def read_table(path: str | Path) -> Iterator[SerRobLibRow]:
     expression) or a name the table already has.
     """
     file = str(path)
-    try:
-        handle = open(path, encoding="utf-8-sig", newline="")  # noqa: SIM115
-    except OSError as exc:
-        raise InputFormatError(f"{file}: cannot read: {exc.strerror}") from None
-    with handle:
-        reader = csv.reader(handle, delimiter=";", strict=True)
-        try:
-            groups = next(reader, None)
-            names = next(reader, None)
-            if groups is None or names is None:
-                raise _error(file, 1, "a SerRobLib table has two header rows")
-            header = _parse_header(file, groups, names)
-            seen: dict[str, int] = {}
-            for cells in reader:
-                line = reader.line_num
-                if not any(c.strip() for c in cells):
-                    continue
-                row = _parse_row(file, line, cells, header)
-                if row.name in seen:
-                    raise _error(file, line, f"{row.name} is already on line {seen[row.name]}")
-                seen[row.name] = line
-                yield row
-        except csv.Error as exc:
-            raise _error(file, reader.line_num, f"not a readable table: {exc}") from None
-        except UnicodeDecodeError:
-            raise _error(file, reader.line_num + 1, "not UTF-8 text") from None
+    rows = semicolon_rows(path)
+    groups = next(rows, None)
+    names = next(rows, None)
+    if groups is None or names is None:
+        raise _error(file, 1, "a SerRobLib table has two header rows")
+    header = _parse_header(file, groups[1], names[1])
+    seen: dict[str, int] = {}
+    for line, cells in rows:
+        row = _parse_row(file, line, cells, header)
+        if row.name in seen:
+            raise _error(file, line, f"{row.name} is already on line {seen[row.name]}")
+        seen[row.name] = line
+        yield row
 
 
 def read_tables(path: str | Path) -> Iterator[SerRobLibRow]:
