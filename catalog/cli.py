@@ -91,9 +91,22 @@ KeepBranches = Annotated[
     ),
 ]
 
+Snap = Annotated[
+    float,
+    typer.Option(
+        "--snap",
+        min=0.0,
+        help="URDF: read joint-origin offsets shorter than this (metres) as zero, for CAD "
+        "files whose axes meet a fraction of a millimetre apart (default 0: as written).",
+    ),
+]
+
 
 def _urdf_options(
-    end_effector: str | None = None, configuration: str | None = None, keep_branches: bool = False
+    end_effector: str | None = None,
+    configuration: str | None = None,
+    keep_branches: bool = False,
+    snap: float = 0.0,
 ) -> UrdfOptions:
     """The URDF reading options of the command line (:class:`catalog.io.urdf.UrdfOptions`)."""
     from catalog.io.urdf import UrdfOptions, parse_configuration
@@ -104,6 +117,7 @@ def _urdf_options(
         configuration=values,
         generic=generic,
         keep_branches=keep_branches,
+        snap=snap,
     )
 
 
@@ -310,6 +324,7 @@ def analyze(
     end_effector: EndEffector = None,
     configuration: Configuration = None,
     keep_branches: KeepBranches = False,
+    snap: Snap = 0.0,
     as_json: JsonFlag = False,
 ) -> None:
     """Analyse designs: composition, constraints, serial code, DOF, DOM and motion type."""
@@ -323,7 +338,7 @@ def analyze(
     failed = False
     try:
         settings = _settings()
-        urdf = _urdf_options(end_effector, configuration, keep_branches)
+        urdf = _urdf_options(end_effector, configuration, keep_branches, snap)
     except ManipcatError as exc:
         _fail(exc, as_json)
         raise typer.Exit(2) from None
@@ -833,6 +848,7 @@ def import_designs(
     end_effector: EndEffector = None,
     configuration: Configuration = None,
     keep_branches: KeepBranches = False,
+    snap: Snap = 0.0,
     database_url: DatabaseUrl = None,
     as_json: JsonFlag = False,
 ) -> None:
@@ -875,7 +891,7 @@ def import_designs(
         )
 
     with _failing(as_json):
-        urdf = _urdf_options(end_effector, configuration, keep_branches)
+        urdf = _urdf_options(end_effector, configuration, keep_branches, snap)
         for path in files:
             if not path.exists():
                 raise InputFormatError(

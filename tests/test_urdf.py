@@ -208,6 +208,38 @@ def test_the_iiwa_of_rtb_data_has_its_shoulder_and_elbow_axes_0_436_mm_apart() -
     assert keys(idealised) == keys(reference)
 
 
+def test_snapping_the_sub_millimetre_offsets_makes_the_iiwa_the_seed_s_topology() -> None:
+    """``snap``: the iiwa's two 0.436 mm offsets read as zero, its shoulder and elbow
+    axes meet and the file is the seed's S-R-S arm; the Puma's 20.3 mm forearm
+    offset is a real length, past any snap a user would choose, and stays."""
+    path = rtb("kuka_lbr_iiwa/urdf/lbr_iiwa_14_r820.urdf")
+    snapped = UrdfOptions(generic=True, snap=0.001)
+    imported = design_of(path, snapped)
+    assert keys(imported) == keys(seed("kuka_lbr_iiwa14"))
+    document = urdf_document(
+        read_urdf(path.read_text(encoding="utf-8"), source="iiwa"), options=snapped
+    )
+    assert document["metadata"]["urdf"]["snap"] == {
+        "length": 0.001,
+        "joints": ["joint_a2", "joint_a4"],
+    }
+    assert (
+        keys(design_of(path, UrdfOptions(generic=True, snap=1e-5)))["topology"]
+        != keys(seed("kuka_lbr_iiwa14"))["topology"]
+    )
+    puma = design_of(rtb("unimation_puma560_description/urdf/puma560_robot.urdf"), snapped)
+    assert keys(puma)["topology"] != keys(seed("puma560"))["topology"]
+    with pytest.raises(InputFormatError, match="snap must be a length of 0 m or more"):
+        design_of(path, UrdfOptions(snap=-1.0))
+    result = CliRunner().invoke(
+        app, ["analyze", str(path), "--configuration", "generic", "--snap", "0.001", "--json"]
+    )
+    assert result.exit_code == 0, result.output
+    assert (
+        json.loads(result.stdout)["serial_code"] == analyze(seed("kuka_lbr_iiwa14"))["serial_code"]
+    )
+
+
 # --- every plain URDF of the named robots --------------------------------------------------
 
 #: (package, file, end-effector link or None, movable joints kept, DOM, idle)
@@ -930,6 +962,23 @@ def test_rest_import_of_a_urdf_body_and_export(api: httpx.Client) -> None:
             break
         time.sleep(0.05)
     assert (state["status"], state["stored"]) == ("done", 1)
+    iiwa = rtb("kuka_lbr_iiwa/urdf/lbr_iiwa_14_r820.urdf").read_bytes()
+    snapped = api.post(
+        "/designs/import",
+        content=iiwa,
+        headers={"content-type": "application/xml"},
+        params={"configuration": "generic", "snap": "0.001"},
+    ).json()
+    stored = api.get(f"/designs/{snapped['stored_items'][0]['id']}").json()
+    assert stored["keys"]["topology"] == keys(seed("kuka_lbr_iiwa14"))["topology"]
+    too_far = api.post(
+        "/designs/import",
+        content=iiwa,
+        headers={"content-type": "application/xml"},
+        params={"snap": "2"},
+    )
+    assert too_far.status_code == 400, too_far.text
+    assert "snap" in too_far.text
 
 
 def test_rest_urdf_errors(api: httpx.Client) -> None:

@@ -79,7 +79,7 @@ import math
 import xml.etree.ElementTree as ET
 import xml.parsers.expat
 from collections.abc import Iterable, Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -675,13 +675,16 @@ class UrdfOptions:
     given, or with ``generic`` a generic value: :func:`generic_value`),
     ``keep_branches`` (keep the branches that lead neither to the end-effector nor
     into a loop), ``actuated`` (the actuated joints, overriding the transmissions
-    and the loop file)."""
+    and the loop file), ``snap`` (metres: a joint origin's offset components
+    shorter than this are read as zero, for files exported from CAD whose axes
+    meet a fraction of a millimetre apart; 0 reads the file as written)."""
 
     end_effector: str | None = None
     configuration: Mapping[str, float] = field(default_factory=dict)
     generic: bool = False
     keep_branches: bool = False
     actuated: tuple[str, ...] | None = None
+    snap: float = 0.0
 
 
 def parse_configuration(text: str) -> tuple[dict[str, float], bool]:
@@ -890,7 +893,29 @@ def _frame_link(robot: Urdf, name: str, what: str) -> str:
     raise _UrdfError(f"{what}: {name!r} is neither a link nor a joint of the robot")
 
 
+def snapped(robot: Urdf, length: float) -> Urdf:
+    """``robot`` with every joint origin's offset component shorter than ``length``
+    (metres) set to zero (:class:`UrdfOptions` ``snap``); the snapped joints are
+    listed in the design's metadata."""
+    if length < 0 or not math.isfinite(length):
+        raise _UrdfError(f"snap must be a length of 0 m or more, not {length!r}")
+    if length == 0:
+        return robot
+    joints = []
+    for joint in robot.joints:
+        offset = joint.origin[:3, 3]
+        small = (offset != 0.0) & (np.abs(offset) < length)
+        if small.any():
+            origin = joint.origin.copy()
+            origin[:3, 3][small] = 0.0
+            joint = replace(joint, origin=origin)
+        joints.append(joint)
+    return replace(robot, joints=tuple(joints))
+
+
 def _document(robot: Urdf, opts: UrdfOptions, spec: LoopSpec, source: str) -> dict[str, Any]:
+    original = robot
+    robot = snapped(robot, opts.snap)
     by_name = {j.name: j for j in robot.joints}
     for name in spec.overrides:
         if name not in by_name or by_name[name].type not in _MOVABLE:
@@ -1130,6 +1155,15 @@ def _document(robot: Urdf, opts: UrdfOptions, spec: LoopSpec, source: str) -> di
         about["end_effector_link"] = ee_link
     if spec.closures:
         about["closures"] = [{"frames": [c.a, c.b], "type": c.kind} for c in spec.closures]
+    if opts.snap:
+        about["snap"] = {
+            "length": opts.snap,
+            "joints": [
+                j.name
+                for j, o in zip(robot.joints, original.joints, strict=True)
+                if j.origin is not o.origin
+            ],
+        }
     if dropped_pieces:
         about["dropped"] = {
             "joints": [pieces[i].urdf for i in sorted(dropped_pieces)],

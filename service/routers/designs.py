@@ -181,6 +181,14 @@ async def import_designs(
     keep_branches: Annotated[
         bool, Query(description="URDF: keep the branches that lead nowhere")
     ] = False,
+    snap: Annotated[
+        float,
+        Query(
+            ge=0.0,
+            le=1.0,
+            description="URDF: joint-origin offsets shorter than this (m) read as zero",
+        ),
+    ] = 0.0,
 ) -> JSONResponse:
     """Bulk import of a JSON array, JSON Lines (``application/x-ndjson``) or
     multi-document YAML, or of one robot as URDF (``application/xml``; its
@@ -200,10 +208,11 @@ async def import_designs(
     except BaseException:
         spool.close()
         raise
-    if not urdf and (end_effector is not None or configuration is not None or keep_branches):
+    given = end_effector is not None or configuration is not None or keep_branches or snap
+    if not urdf and given:
         spool.close()
         raise InputFormatError(
-            "end_effector, configuration and keep_branches are for a URDF body",
+            "end_effector, configuration, keep_branches and snap are for a URDF body",
             [Problem("content-type", "give the URDF as application/xml")],
         )
     urdf_items: list[tuple[str, Any]] | None = None
@@ -217,6 +226,7 @@ async def import_designs(
                     configuration=values,
                     generic=generic,
                     keep_branches=keep_branches,
+                    snap=snap,
                 )
                 # at most four bytes a character: read_urdf bounds the text itself
                 data = spool.read(4 * cfg.limits.max_document_text + 1)
