@@ -70,6 +70,7 @@ from catalog.io.serroblib import (
     semicolon_rows,
     symbol_kind,
 )
+from catalog.kinematics.lie import skew
 from catalog.kinematics.motion import MobilityOptions, analyze_mobility
 from catalog.parallel import ordered_map, pool_size, process_pool
 
@@ -635,16 +636,12 @@ class Assembly:
     joint_values: tuple[FloatArray, ...] = field(default=())
 
 
-def _skew(v: FloatArray) -> FloatArray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
 def _rotation(w: FloatArray) -> FloatArray:
     """``exp([w]x)`` (Rodrigues)."""
     angle = float(np.linalg.norm(w))
     if angle < 1e-15:
-        return np.eye(3) + _skew(w)
-    k = _skew(w / angle)
+        return np.eye(3) + skew(w)
+    k = skew(w / angle)
     return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
 
 
