@@ -2,7 +2,8 @@
 
 One pool policy for the catalogue: :func:`pool_size` (one process a core unless
 told), :func:`process_pool` (``spawn``-started, so a server's threads are not
-copied, each worker leaving as soon as its parent is gone), and
+copied, each worker with one BLAS thread and leaving as soon as its parent is
+gone), and
 :func:`ordered_map`, the results of a function over a stream in the stream's
 order with a bounded number of items in flight. The import's preparation
 (:class:`catalog.catalogue.entry.Preparer`) and ParRobLib's assembly use them.
@@ -19,10 +20,23 @@ from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Future, ProcessPoolExecutor
 from typing import TypeVar
 
-__all__ = ["leave_with_parent", "ordered_map", "pool_size", "process_pool"]
+__all__ = ["leave_with_parent", "ordered_map", "pool_size", "process_pool", "start_worker"]
 
 T = TypeVar("T")
 R = TypeVar("R")
+
+
+#: the thread pools of the numeric libraries a worker would otherwise start, one a
+#: core in every worker: a pool of processes already uses the cores
+_ONE_THREAD = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def start_worker() -> None:
+    """In a new worker, before it imports numpy: one BLAS thread (unless the
+    environment says otherwise), and :func:`leave_with_parent`."""
+    for name in _ONE_THREAD:
+        os.environ.setdefault(name, "1")
+    leave_with_parent()
 
 
 def leave_with_parent() -> None:
@@ -52,9 +66,10 @@ def pool_size(workers: int | None) -> int:
 
 
 def process_pool(workers: int) -> ProcessPoolExecutor:
-    """A pool of ``workers`` processes, ``spawn``-started, each leaving with its parent."""
+    """A pool of ``workers`` processes, ``spawn``-started, each with one BLAS thread
+    and leaving with its parent (:func:`start_worker`)."""
     context = multiprocessing.get_context("spawn")
-    return ProcessPoolExecutor(workers, mp_context=context, initializer=leave_with_parent)
+    return ProcessPoolExecutor(workers, mp_context=context, initializer=start_worker)
 
 
 def ordered_map(

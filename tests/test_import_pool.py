@@ -10,6 +10,7 @@ failure are handled as without the pool.
 from __future__ import annotations
 
 import copy
+import os
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -23,7 +24,7 @@ from catalog.catalogue import Catalogue, ImportInterruptedError
 from catalog.catalogue.entry import Preparer
 from catalog.errors import InputFormatError
 from catalog.kinematics.motion import MobilityOptions
-from catalog.parallel import pool_size
+from catalog.parallel import ordered_map, pool_size, process_pool
 from catalog.store import Repository, make_engine, upgrade
 from catalog.store.repository import DERIVED
 
@@ -181,6 +182,19 @@ def test_the_pool_size_is_one_process_a_core_unless_given() -> None:
     assert pool_size(None) >= 1
     with pytest.raises(ValueError, match="at least 1"):
         pool_size(0)
+
+
+def test_a_worker_runs_one_blas_thread_unless_told_and_maps_in_order(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")  # the environment's own choice is kept
+    with process_pool(2) as pool:
+        assert pool.submit(os.getenv, "OPENBLAS_NUM_THREADS").result() == "1"
+        assert pool.submit(os.getenv, "OMP_NUM_THREADS").result() == "3"
+        assert list(ordered_map(pool, abs, range(-5, 5), ahead=3)) == [5, 4, 3, 2, 1, 0, 1, 2, 3, 4]
+    with pytest.raises(ValueError, match="ahead must be at least 1"):
+        list(ordered_map(pool, abs, [1], ahead=0))
 
 
 KEEP_A_POOL = """

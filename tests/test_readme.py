@@ -114,8 +114,7 @@ def test_tour_block(index: int, tmp_path: Path, request: pytest.FixtureRequest):
     for name in OUTPUTS:
         if name in text:
             steps = [
-                (c, [line.replace(name, str(tmp_path / name)) for line in out])
-                for c, out in steps
+                (c, [line.replace(name, str(tmp_path / name)) for line in out]) for c, out in steps
             ]
     if not text.startswith("manipcat seed") and PG_IN_README not in text:
         seeded = subprocess.run(

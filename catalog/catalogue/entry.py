@@ -11,7 +11,8 @@ listings filter on, typed.
 pieces are :func:`keyed_entry` (validation and keys) and :func:`analysed`.
 :func:`prepare_batch` prepares a batch of documents for an import, the errors
 as :class:`Failure` values (plain data, so that a worker process can hand them
-back), and :class:`Preparer` runs it in a pool of processes.
+back); :func:`prepare_rows` hands out the rows to insert instead (the JSON
+columns as text), and :class:`Preparer` runs it in a pool of processes.
 """
 
 from __future__ import annotations
@@ -87,6 +88,9 @@ class Entry:
     figures: Figures | None = None
     #: the design itself, kept while the entry is being prepared (never serialised)
     design_: Design | None = field(default=None, compare=False, repr=False)
+    #: the JSON text of ``document``, ``analysis`` and ``classification`` as
+    #: :func:`json.dumps` gives it, kept while the entry is being prepared
+    texts_: Mapping[str, str] = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def keys(self) -> dict[str, str]:
@@ -122,8 +126,21 @@ def _json_default(value: Any) -> Any:
 def as_json(data: Any, what: str, source: str | None) -> Any:
     """``data`` after a round trip through JSON (dates become ISO 8601 text); a
     ``DesignError`` when it has no JSON form."""
+    return _json_and_text(data, what, source)[0]
+
+
+def _json_and_text(data: Any, what: str, source: str | None) -> tuple[Any, str]:
+    """:func:`as_json`, and the JSON text it went through.
+
+    The text is ``json.dumps`` of the value returned (what the store writes for
+    it) when every mapping key in ``data`` is text: a round trip then loses no
+    key, and dumps its numbers and strings back as they were. A document's keys
+    are text once validated (:func:`catalog.model.check_document_value`), and so
+    are those of the analysis and the classes.
+    """
     try:
-        return json.loads(json.dumps(data, default=_json_default, allow_nan=False))
+        text = json.dumps(data, default=_json_default, allow_nan=False)
+        return json.loads(text), text
     except (TypeError, ValueError) as exc:
         problem = Problem("", f"the {what} is not representable in JSON: {exc}")
         raise DesignError([problem], source) from None
@@ -139,9 +156,10 @@ def keyed_entry(
     (the canonical labellings within :data:`~catalog.isomorphism.KEY_TIME_BUDGET`)."""
     design = load_design(document, limits=limits, source=source)
     forms = design_forms(design)
+    value, text = _json_and_text(document, "document", source)
     return Entry(
         name=design.name,
-        document=as_json(document, "document", source),
+        document=value,
         canonical=canonical_json(design),
         content_hash=content_hash(design),
         forms=forms,
@@ -149,15 +167,25 @@ def keyed_entry(
         search_text="\n".join([design.name, *design.references]).lower(),
         source=source,
         design_=design,
+        texts_={"document": text},
     )
 
 
 def analysed(entry: Entry, options: MobilityOptions) -> Entry:
     """The entry with its analysis, classes and figures."""
-    analysis = as_json(analyze(entry.design(), options), "analysis", entry.source)
-    classification = as_json(dict(classes_of(analysis)), "classification", entry.source)
+    analysis, analysis_text = _json_and_text(
+        analyze(entry.design(), options), "analysis", entry.source
+    )
+    classification, classes_text = _json_and_text(
+        dict(classes_of(analysis)), "classification", entry.source
+    )
+    texts = {**entry.texts_, "analysis": analysis_text, "classification": classes_text}
     return replace(
-        entry, analysis=analysis, classification=classification, figures=Figures.of(analysis)
+        entry,
+        analysis=analysis,
+        classification=classification,
+        figures=Figures.of(analysis),
+        texts_=texts,
     )
 
 
@@ -178,7 +206,29 @@ def where(source: str | None, position: Position) -> str:
 
 
 Prepared = list[tuple[Position, Entry | Failure]]
+PreparedRows = list[tuple[Position, dict[str, Any] | Failure]]
 Batch = Sequence[tuple[Position, Any]]
+
+
+def _prepared(
+    batch: Sequence[tuple[Position, Any]],
+    source: str | None,
+    options: MobilityOptions,
+    limits: Limits,
+    validate_only: bool,
+) -> Iterator[tuple[Position, Entry | Failure]]:
+    """Each item of a batch made an entry (the design and texts kept), or its failure."""
+    for position, document in batch:
+        at = where(source, position)
+        try:
+            if validate_only:
+                load_design(document, limits=limits, source=at)
+                continue
+            entry = make_entry(document, source=at, options=options, limits=limits)
+        except ManipcatError as exc:
+            yield position, Failure.of(exc)
+            continue
+        yield position, entry
 
 
 def prepare_batch(
@@ -192,23 +242,33 @@ def prepare_batch(
     process would have to send back), or the :class:`Failure` that stopped it.
     ``validate_only``: validate the documents only (an all-or-nothing import that
     already failed); the valid items are then left out."""
-    out: Prepared = []
-    for position, document in batch:
-        at = where(source, position)
-        try:
-            if validate_only:
-                load_design(document, limits=limits, source=at)
-                continue
-            entry = make_entry(document, source=at, options=options, limits=limits)
-        except ManipcatError as exc:
-            out.append((position, Failure.of(exc)))
-            continue
-        out.append((position, replace(entry, design_=None)))
-    return out
+    return [
+        (
+            position,
+            result if isinstance(result, Failure) else replace(result, design_=None, texts_={}),
+        )
+        for position, result in _prepared(batch, source, options, limits, validate_only)
+    ]
+
+
+def prepare_rows(
+    batch: Sequence[tuple[Position, Any]],
+    source: str | None,
+    options: MobilityOptions,
+    limits: Limits,
+    validate_only: bool = False,
+) -> PreparedRows:
+    """:func:`prepare_batch`, each entry made the values of its catalogue row with
+    the JSON columns as their text (:func:`encoded_row_values`): what a worker
+    process hands back to an import, cheap to send and ready to insert."""
+    return [
+        (position, result if isinstance(result, Failure) else encoded_row_values(result))
+        for position, result in _prepared(batch, source, options, limits, validate_only)
+    ]
 
 
 class Preparer:
-    """Prepares the batches of an import (:func:`prepare_batch`), in order.
+    """Prepares the batches of an import (:func:`prepare_rows`), in order.
 
     With one worker the batches are prepared in the calling thread. With more, in
     a pool of that many processes (started on the first batch, with ``spawn``:
@@ -235,8 +295,9 @@ class Preparer:
         limits: Limits,
         *,
         validate_only: Callable[[], bool] | None = None,
-    ) -> Iterator[tuple[Batch, Prepared]]:
-        """Each batch with its prepared items, in the order of ``batches``.
+    ) -> Iterator[tuple[Batch, PreparedRows]]:
+        """Each batch with its prepared items (row values ready to insert, or
+        failures), in the order of ``batches``.
 
         ``validate_only()``, asked as each batch is sent, says whether to validate
         it only. A single batch is prepared in the calling thread (no pool is
@@ -250,21 +311,21 @@ class Preparer:
             return
         if self.workers == 1:
             for batch in itertools.chain([first], iterator):
-                yield batch, prepare_batch(batch, source, options, limits, stop())
+                yield batch, prepare_rows(batch, source, options, limits, stop())
             return
         try:
             second = next(iterator, None)
         except BaseException:
-            yield first, prepare_batch(first, source, options, limits, stop())
+            yield first, prepare_rows(first, source, options, limits, stop())
             raise
         if second is None:
-            yield first, prepare_batch(first, source, options, limits, stop())
+            yield first, prepare_rows(first, source, options, limits, stop())
             return
         pool = self._executor()
-        queue: deque[tuple[Batch, Future[Prepared]]] = deque()
+        queue: deque[tuple[Batch, Future[PreparedRows]]] = deque()
 
         def send(batch: Batch) -> None:
-            future = pool.submit(prepare_batch, batch, source, options, limits, stop())
+            future = pool.submit(prepare_rows, batch, source, options, limits, stop())
             queue.append((batch, future))
 
         try:
@@ -289,6 +350,19 @@ class Preparer:
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+
+
+def encoded_row_values(entry: Entry) -> dict[str, Any]:
+    """:func:`row_values` with the JSON columns (``document``, ``analysis``,
+    ``classification``, ``forms``) as their JSON text, ``json.dumps`` of each value
+    (:meth:`catalog.store.repository.Repository.insert_rows` takes either); the
+    texts of an entry just prepared are reused."""
+    values = row_values(entry)
+    texts = entry.texts_
+    for column in ("document", "analysis", "classification", "forms"):
+        text = texts.get(column)
+        values[column] = text if text is not None else json.dumps(values[column])
+    return values
 
 
 def row_values(entry: Entry) -> dict[str, Any]:

@@ -1,7 +1,7 @@
 """Bulk imports: the pipeline from documents to committed rows, and its report.
 
 Items stream in batches of ``batch_size``. Each batch is prepared (validated,
-keyed, analysed: :func:`catalog.catalogue.entry.prepare_batch`) by the
+keyed, analysed, made rows: :func:`catalog.catalogue.entry.prepare_rows`) by the
 catalogue's :class:`~catalog.catalogue.entry.Preparer`, in a pool of processes
 for an import of more than one batch, which prepares the next batches while
 the store writes one; the store writes a batch in three statements (one
@@ -34,7 +34,7 @@ from typing import IO, Any, Literal, get_args
 from sqlalchemy.exc import DBAPIError
 from sqlalchemy.orm import Session
 
-from catalog.catalogue.entry import Failure, Position, Preparer, row_values
+from catalog.catalogue.entry import Failure, Position, Preparer
 from catalog.errors import ManipcatError, NotMigratedError, Problem
 from catalog.kinematics.motion import MobilityOptions
 from catalog.limits import Limits
@@ -273,7 +273,7 @@ def _prepared(
             if isinstance(result, Failure):
                 report.fail(position, result)
             else:
-                rows.append((position, row_values(result)))
+                rows.append((position, result))
         yield rows
 
 

@@ -53,9 +53,25 @@ from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, fields
 from datetime import datetime, timedelta
+from functools import lru_cache
 from typing import Any, Literal, NamedTuple, TypedDict, Unpack, get_args
 
-from sqlalchemy import ColumnElement, Engine, and_, delete, func, insert, or_, select, update
+from sqlalchemy import (
+    ColumnElement,
+    Engine,
+    Insert,
+    Table,
+    Text,
+    and_,
+    bindparam,
+    cast,
+    delete,
+    func,
+    insert,
+    or_,
+    select,
+    update,
+)
 from sqlalchemy.exc import DBAPIError
 from sqlalchemy.orm import InstrumentedAttribute, Session
 
@@ -99,6 +115,30 @@ ROW_COLUMNS = tuple(c.key for c in DesignRow.__table__.columns if c.key not in (
 DERIVED = tuple(c for c in ROW_COLUMNS if c not in ("document", "source"))
 
 RowValues = dict[str, Any]
+
+#: the JSON columns of a design row, each with the parameter its text is bound to
+_JSON_PARAMS = {
+    column.key: f"{column.key}_text"
+    for column in DesignRow.__table__.columns
+    if column.key in ("document", "analysis", "classification", "forms")
+}
+
+
+@lru_cache(maxsize=4)
+def _json_text_insert(dialect: str) -> Insert:
+    """The insert of design rows whose JSON columns are bound as their JSON text
+    (``<column>_text``): stored as given on SQLite, cast to the column's ``json`` or
+    ``jsonb`` on PostgreSQL (what the JSON type's own serialiser, ``json.dumps``,
+    would have sent)."""
+    table = DesignRow.__table__
+    assert isinstance(table, Table)
+    values: dict[str, Any] = {}
+    for column in table.columns:
+        param = _JSON_PARAMS.get(column.key)
+        if param is not None:
+            text = bindparam(param, type_=Text())
+            values[column.key] = cast(text, column.type) if dialect == "postgresql" else text
+    return insert(table).values(values)
 
 
 # --- records handed out ---
@@ -469,6 +509,10 @@ class Repository:
 
         The batch costs three statements whatever its size (one duplicate look-up,
         one id check, one multi-row insert), so the write lock is held briefly.
+        A JSON column's value (``document``, ``analysis``, ``classification``,
+        ``forms``) is given either as itself or as its JSON text (a ``str``, which
+        none of them is otherwise: ``json.dumps`` of the value, stored as is),
+        so that rows prepared elsewhere are not decoded to be encoded again.
         Raises ``NotMigratedError`` for ``topology`` on a catalogue keyed by another
         algorithm, writing nothing.
         """
@@ -498,7 +542,11 @@ class Repository:
         for row, ident in zip(fresh, ids, strict=True):
             row["id"] = ident
         duplicates = [(position, renamed.get(ident, ident)) for position, ident in duplicates]
-        session.execute(insert(DesignRow), fresh)
+        for row in fresh:
+            for column, param in _JSON_PARAMS.items():
+                value = row.pop(column)
+                row[param] = value if isinstance(value, str) else json.dumps(value)
+        session.execute(_json_text_insert(session.get_bind().dialect.name), fresh)
         return list(zip(positions, ids, strict=True)), duplicates
 
     @staticmethod
