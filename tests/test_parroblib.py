@@ -12,9 +12,11 @@ import math
 from collections import Counter
 from pathlib import Path
 
+import httpx
 import numpy as np
 import pytest
 from databases import DatabaseFactory, new_database, postgres_admin
+from servers import serving
 from typer.testing import CliRunner
 
 from catalog.cli import app
@@ -24,6 +26,7 @@ from catalog.io.documents import load_design
 from catalog.io.serroblib import read_tables
 from catalog.kinematics.motion import Mobility, analyze_mobility
 from catalog.resources import parroblib_dir, serroblib_dir
+from catalog.settings import Settings
 from catalog.store import Repository, make_engine
 
 ROOT = parroblib_dir()
@@ -337,6 +340,22 @@ def test_import_stores_each_actuation_with_the_library_s_metadata(
     assert held.analysis["actuation"]["holds_end_effector"] is True
     vertical = stored["P3PRRR1G1P1A1"].analysis
     assert (vertical["dof"], vertical["motion"]) == (4, "3T1R")
+    # the provenance a stored ParRobLib design keeps (DESIGN.md section 10)
+    source = held.source
+    assert isinstance(source, dict)
+    assert source["position"].endswith("sym_3T0R_list.csv:5#A1")
+    assert {k: v for k, v in source.items() if k != "position"} == {
+        "library": "parroblib",
+        "robot": "P3PRRR1G4P7",
+        "actuation": 1,
+        "leg": "S4PRRR1",
+        "motion_folder": "3T0R",
+        "rank_loss": 0,
+    }
+    with serving(Settings(database_url=url)) as base, httpx.Client(base_url=base) as http:
+        answer = http.get(f"/designs/{held.id}")
+        assert answer.status_code == 200, answer.text
+        assert answer.json()["source"] == source
 
     folder = tmp_path / "sym_3T0R"
     folder.mkdir()

@@ -133,7 +133,7 @@ def test_migrations_apply_to_an_empty_database_and_agree_with_the_models(
     url = new_database()
     assert current_revision(url) is None
     upgrade(url)
-    assert current_revision(url) == head_revision() == "0003"
+    assert current_revision(url) == head_revision() == "0004"
     assert check(url) == []
     engine = make_engine(url)
     try:
@@ -153,6 +153,50 @@ def test_migrations_apply_to_an_empty_database_and_agree_with_the_models(
     downgrade(url)
     assert current_revision(url) is None
     assert any(d.startswith("revision") for d in check(url))
+
+
+def test_revision_0004_keeps_the_sources_stored_as_text(new_database: DatabaseFactory) -> None:
+    """Before 0004 a source was text; after it JSON, the old texts JSON strings, and a
+    downgrade gives the texts back."""
+    url = new_database()
+    upgrade(url, "0003")
+    engine = make_engine(url)
+    try:
+        with engine.begin() as connection:
+            connection.execute(
+                text(
+                    "INSERT INTO designs (id, name, document, canonical, content_hash, "
+                    "composition_key, composition_unactuated_key, topology_key, key_algorithm, "
+                    "analysis, architecture, legs, has_geometry, search_text, source, created_at) "
+                    "VALUES ('old', 'old', '{}', '{}', 'h', 'c', 'u', 't', 'a', '{}', 'serial', 1, "
+                    "false, '', 'upload.yaml#2', '2026-12-01 00:00:00')"
+                )
+            )
+        upgrade(url)
+        assert check(url) == []
+        with engine.connect() as connection:
+            assert connection.execute(text("SELECT source FROM designs")).scalar_one() in (
+                '"upload.yaml#2"',  # SQLite: the JSON text
+                "upload.yaml#2",  # PostgreSQL: jsonb decoded by the driver
+            )
+        with engine.begin() as connection:
+            stored = connection.execute(update(DesignRow).values(source={"library": "x"}))
+            assert stored.rowcount == 1
+        downgrade(url, "0003")
+        with engine.connect() as connection:
+            assert json.loads(
+                connection.execute(text("SELECT source FROM designs")).scalar_one()
+            ) == {"library": "x"}
+        upgrade(url)
+        with engine.begin() as connection:
+            connection.execute(update(DesignRow).values(source="upload.yaml#2"))
+        downgrade(url, "0003")
+        with engine.connect() as connection:
+            assert connection.execute(text("SELECT source FROM designs")).scalar_one() == (
+                "upload.yaml#2"
+            )
+    finally:
+        engine.dispose()
 
 
 def test_sqlite_engine_pragmas(tmp_path: Path) -> None:

@@ -30,6 +30,7 @@ from catalog.analysis import analyze
 from catalog.classify import classes_of
 from catalog.errors import DesignError, ManipcatError, Problem
 from catalog.io.documents import load_design
+from catalog.io.parroblib import provenance
 from catalog.isomorphism import INDEXED, KEY_ALGORITHM, LevelForm, design_forms
 from catalog.kinematics.motion import MobilityOptions
 from catalog.limits import STORED_LIMITS, Limits
@@ -388,5 +389,5 @@ def row_values(entry: Entry) -> dict[str, Any]:
             name: {"key": form.key, "order": list(form.order)} for name, form in entry.forms.items()
         },
         "search_text": entry.search_text,
-        "source": entry.source,
+        "source": provenance(entry.document, entry.source) or entry.source,
     }

@@ -102,6 +102,7 @@ __all__ = [
     "leg_groups",
     "leg_joints",
     "platform_frames",
+    "provenance",
     "read_actuations",
     "read_robot_list",
     "read_robots",
@@ -1436,3 +1437,22 @@ def _html_agreement(
         out.append("</table>")
     out.append("</body></html>")
     return "\n".join(out) + "\n"
+
+
+def provenance(document: dict[str, Any], position: str | None) -> dict[str, Any] | None:
+    """The ``source`` a stored ParRobLib design keeps (DESIGN.md section 10):
+    ``{"library": "parroblib", "robot", "actuation", "leg", "motion_folder",
+    "rank_loss", "position"}``, from the document's ``metadata.parroblib``; ``None``
+    for a document that did not come from the library."""
+    info = (document.get("metadata") or {}).get("parroblib")
+    if not isinstance(info, dict) or "robot" not in info:
+        return None
+    return {
+        "library": "parroblib",
+        "robot": info["robot"],
+        "actuation": info.get("actuation"),
+        "leg": info.get("leg_chain"),
+        "motion_folder": info.get("motion"),
+        "rank_loss": info.get("rank_loss"),
+        "position": position,
+    }

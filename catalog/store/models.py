@@ -116,7 +116,9 @@ class DesignRow(Base):
     #: the canonical form of each level graph: {name: {"key", "order"}} (None before 0003)
     forms: Mapped[dict[str, Any] | None] = mapped_column(JSONData, nullable=True)
     search_text: Mapped[str] = mapped_column(Text)
-    source: Mapped[str | None] = mapped_column(Text, nullable=True)
+    #: where the design came from: the position it was read at, or a library's
+    #: provenance (an object; revision 0004)
+    source: Mapped[str | dict[str, Any] | None] = mapped_column(JSONData, nullable=True)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime)
 
     __table_args__ = (Index("ix_designs_created_at_id", "created_at", "id"),)

@@ -167,7 +167,8 @@ class DesignRecord:
     motion: str | None
     overconstrained: bool | None
     has_geometry: bool
-    source: str | None
+    #: the position the design was read at, or a library's provenance (an object)
+    source: str | dict[str, Any] | None
     created_at: datetime
     #: the canonical forms of the level graphs (None for a row stored before them)
     forms: dict[str, Any] | None = None
