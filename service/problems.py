@@ -31,6 +31,7 @@ log = logging.getLogger("manipcat.service")
 STATUS = {
     "invalid-design": 422,
     "invalid-code": 422,
+    "invalid-requirement": 422,
     "invalid-input": 400,
     "invalid-query": 400,
     "limit-exceeded": 413,

@@ -1,0 +1,45 @@
+"""Synthesis: searching for designs that meet a requirement.
+
+- :mod:`catalog.synthesis.requirement`: the requirement document
+  (``manipcat-requirement/1``), its reader and checks, and how far a design is from
+  it (:func:`describes` before the analysis, :func:`differences`, :func:`distance`
+  and :func:`meets` on the analysis).
+"""
+
+from catalog.synthesis.requirement import (
+    FORMAT,
+    GROUPED_AXES,
+    JOINT_TYPES,
+    QUALIFIER_MOTIONS,
+    QUALIFIERS,
+    Difference,
+    Requirement,
+    RequirementError,
+    SizeBounds,
+    describes,
+    design_size,
+    differences,
+    distance,
+    load_requirement,
+    meets,
+    read_requirement,
+)
+
+__all__ = [
+    "FORMAT",
+    "GROUPED_AXES",
+    "JOINT_TYPES",
+    "QUALIFIERS",
+    "QUALIFIER_MOTIONS",
+    "Difference",
+    "Requirement",
+    "RequirementError",
+    "SizeBounds",
+    "describes",
+    "design_size",
+    "differences",
+    "distance",
+    "load_requirement",
+    "meets",
+    "read_requirement",
+]
