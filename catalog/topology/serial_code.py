@@ -315,7 +315,7 @@ def decode(code: SerialCode, *, seed: int | None = None, verify: bool = True) ->
 # --- enumeration ----------------------------------------------------------------
 
 
-def _pair_options(a_revolute: bool, b_revolute: bool) -> list[tuple[int, int]]:
+def pair_options(a_revolute: bool, b_revolute: bool) -> list[tuple[int, int]]:
     """Meaningful (intersect bit, orientation bits) for an adjacent pair of joint types."""
     if a_revolute and b_revolute:
         return [(bit, o) for bit in (0, 1) for o in (0, 1, 2)]
@@ -379,7 +379,7 @@ def enumerate_codes(
     listed = 0
     for x0 in _type_words(n, max_prismatic):
         rev = [bool(x0 >> k & 1) for k in range(n)]
-        options = [_pair_options(rev[k - 1], rev[k]) for k in range(1, n)]
+        options = [pair_options(rev[k - 1], rev[k]) for k in range(1, n)]
         for choice in itertools.product(*options):
             checked = deadline is not None and listed % _CLOCK_EVERY == 0
             if checked and time.perf_counter() > (deadline or 0.0):
@@ -417,7 +417,7 @@ def code_counts(n: int, max_prismatic: int = 3) -> dict[str, int]:
                 q = p + (0 if revolute else 1)
                 if q > max_prismatic:
                     continue
-                pair = len(_pair_options(last, revolute))
+                pair = len(pair_options(last, revolute))
                 before = step.get((q, revolute), (0, 0))
                 step[(q, revolute)] = (before[0] + words, before[1] + codes * pair)
         ways = step

@@ -1,0 +1,82 @@
+"""Genomes of symmetric parallel designs, their evaluation, and the random search.
+
+The hand-derived cases: a leg P-R-R-R with all four axes parallel to one direction
+u generates the Schoenflies group X(u) (three translations and the rotation about
+u); three copies of it turned about z by 120 degrees have three different
+directions unless u is the z axis itself, and the intersection of X(u1), X(u2),
+X(u3) for two or more different directions is the translations T3: DOF 3,
+3T0R translational, and the three base prismatic joints hold the platform.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from catalog.io.documents import load_design
+from catalog.kinematics.motion import MobilityOptions
+from catalog.synthesis.genome import MAX_PRISMATIC, Genome, decode_genome, random_code
+from catalog.synthesis.requirement import describes, read_requirement
+from catalog.synthesis.search import evaluate, random_search
+from catalog.topology.serial_code import SerialCode
+
+ROOT = Path(__file__).resolve().parents[1]
+TRANSLATIONAL = read_requirement(ROOT / "examples" / "requirements" / "3t0r_translational.yaml")
+#: P-R-R-R, every consecutive pair parallel, none intersecting
+PRRR_PARALLEL = SerialCode(4, 0b1110, 0, 0)
+
+
+def test_a_leg_of_four_parallel_axes_copied_three_times_is_a_translational_platform() -> None:
+    genome = Genome(legs=3, code=PRRR_PARALLEL, seed=1, radius=0.5)
+    document = decode_genome(genome)
+    design = load_design(document)
+    assert len(design.joints) == 12
+    assert describes(TRANSLATIONAL, design) == []
+    scored = evaluate(genome, TRANSLATIONAL)
+    assert scored.distance == 0.0
+    assert scored.analysis is not None
+    assert (scored.analysis["dof"], scored.analysis["motion"]) == (3, "3T0R")
+    assert scored.analysis["motion_qualifier"]["type"] == "translational"
+    assert scored.analysis["actuation"]["holds_end_effector"] is True
+    assert document["metadata"]["synthesis"]["genome"]["code"]["x0"] == 0b1110
+
+
+def test_generic_legs_are_scored_by_how_far_they_are() -> None:
+    """Five revolute joints a leg with no relation between consecutive axes: the
+    Grübler count is 3 but nothing makes the motion translational."""
+    generic = SerialCode(5, 0b11111, 0, 0b10101010)  # every pair "general" (bits 10)
+    assert generic.problems() == []
+    scored = evaluate(Genome(legs=3, code=generic, seed=3, radius=0.5), TRANSLATIONAL)
+    assert scored.analysis is not None
+    assert scored.distance > 0.0
+    assert scored.analysis["motion"] != "3T0R"
+
+
+def test_random_codes_are_meaningful_and_keep_to_the_joint_types() -> None:
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        code = random_code(rng, int(rng.integers(2, 7)))
+        assert code.problems() == []
+        assert code.types().count("P") <= MAX_PRISMATIC
+    revolute = [random_code(rng, 5, frozenset({"R"})) for _ in range(50)]
+    assert {c.types() for c in revolute} == {"RRRRR"}
+
+
+def test_a_random_search_is_a_function_of_its_seed() -> None:
+    fast = MobilityOptions(finite=False)
+    first = random_search(TRANSLATIONAL, 60, seed=11, options=fast)
+    again = random_search(TRANSLATIONAL, 60, seed=11, options=fast)
+    other = random_search(TRANSLATIONAL, 60, seed=12, options=fast)
+    assert first.evaluated == 60
+    assert [e.genome for e in first.found] == [e.genome for e in again.found]
+    assert [e.genome for e in first.found] != [e.genome for e in other.found]
+    assert first.best == sorted(first.best, reverse=True)  # the best never gets worse
+    keys = [e.topology_key for e in first.found]
+    assert len(keys) == len(set(keys)) == first.classes
+    for found in first.found:
+        assert found.distance == 0.0
+        assert describes(TRANSLATIONAL, load_design(found.document)) == []
+    with pytest.raises(ValueError, match="evaluations must be 0 or more"):
+        random_search(TRANSLATIONAL, -1, seed=1)
