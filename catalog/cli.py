@@ -219,10 +219,13 @@ def _catalogue(database_url: str | None, *, migrate: bool = False) -> Iterator[C
 class _Progress:
     """A progress line on stderr (rich): a bar when the total is known, else a counter."""
 
-    def __init__(self, enabled: bool, description: str, total: int | None = None) -> None:
+    def __init__(
+        self, enabled: bool, description: str, total: int | None = None, unit: str = "read"
+    ) -> None:
         self.enabled = enabled
         self.description = description
         self.total = total
+        self.unit = unit
         self._progress: Any = None
         self._task: Any = None
 
@@ -244,7 +247,7 @@ class _Progress:
             if self.total is not None:
                 columns += [BarColumn(), MofNCompleteColumn()]
             else:
-                columns += [TextColumn("{task.completed} read")]
+                columns += [TextColumn("{task.completed} " + self.unit)]
             columns += [TextColumn("{task.fields[detail]}"), TimeElapsedColumn()]
             self._progress = Progress(*columns, console=console)
             self._progress.start()
@@ -1162,6 +1165,123 @@ def report(
         _emit({"output": str(output), "format": fmt, "designs": read})
     else:
         typer.echo(f"wrote the {fmt} report of {read} designs to {output}")
+
+
+_BUDGET_UNITS = {"s": 1.0, "m": 60.0, "h": 3600.0}
+
+
+def _budget_seconds(text: str) -> float:
+    """``"90"``, ``"90s"``, ``"10m"``, ``"1h"`` as seconds (more than 0)."""
+    raw = text.strip().lower()
+    unit = _BUDGET_UNITS.get(raw[-1:]) if raw else None
+    number = raw[:-1] if unit is not None else raw
+    try:
+        seconds = float(number) * (unit or 1.0)
+    except ValueError:
+        raise typer.BadParameter(
+            f"{text!r} is not a duration (seconds, or with a unit: 90s, 10m, 1h)",
+            param_hint="--budget",
+        ) from None
+    if not seconds > 0 or seconds == float("inf"):
+        raise typer.BadParameter("the budget must be more than 0 seconds", param_hint="--budget")
+    return seconds
+
+
+@app.command()
+def synthesize(
+    requirement: Annotated[Path, typer.Argument(help="The requirement (YAML or JSON).")],
+    budget: Annotated[
+        str | None,
+        typer.Option(help="How long to search: seconds, or with a unit (90s, 10m, 1h)."),
+    ] = None,
+    evaluations: Annotated[
+        int | None,
+        typer.Option(min=0, help="How many designs to evaluate (instead of a time budget)."),
+    ] = None,
+    seed: Annotated[int, typer.Option(help="The seed of the search's random draws.")] = 0,
+    out: Annotated[
+        Path, typer.Option("--out", help="The folder the distinct designs are written to.")
+    ] = Path("synthesis"),
+    scheduler: Annotated[
+        str | None, typer.Option(help="A Dask scheduler's address (not supported yet).")
+    ] = None,
+    as_json: JsonFlag = False,
+) -> None:
+    """Search for designs that meet a requirement (docs/SYNTHESIS.md).
+
+    Writes each distinct design found (one per topology class) as a YAML design
+    document in --out and prints, last, one object with ``evaluated``, ``valid``,
+    ``classes`` and ``files`` (with --json). The same seed and --evaluations give
+    the same designs; a --budget in time stops wherever the machine has got to.
+    The search is the random search over symmetric parallel genomes for now.
+    """
+    import yaml
+
+    from catalog.synthesis.requirement import read_requirement
+    from catalog.synthesis.search import random_search
+
+    if (budget is None) == (evaluations is None):
+        raise typer.BadParameter("give one of --budget and --evaluations", param_hint="--budget")
+    seconds = _budget_seconds(budget) if budget is not None else None
+    with _failing(as_json):
+        if scheduler is not None:
+            raise ManipcatError(
+                "running a synthesis on a Dask scheduler is not supported yet",
+                [Problem("scheduler", "not supported yet: leave it out to search locally")],
+            )
+        wanted = read_requirement(requirement)
+        options = _settings().mobility_options
+        with _Progress(not as_json, "synthesis", total=evaluations, unit="evaluated") as bar:
+
+            def progress(result: Any) -> None:
+                bar.update(
+                    result.evaluated,
+                    detail=f"(classes {result.classes}, best distance {result.best[-1]:g})",
+                )
+
+            result = random_search(
+                wanted, evaluations, seed, options, budget=seconds, progress=progress
+            )
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            files = []
+            for k, found in enumerate(result.found, start=1):
+                document = dict(found.document)
+                document["metadata"] = {
+                    **document.get("metadata", {}),
+                    "synthesis": {
+                        **document.get("metadata", {}).get("synthesis", {}),
+                        "requirement": wanted.name or str(requirement),
+                        "seed": seed,
+                        "evaluation": k,
+                    },
+                }
+                path = out / f"{k:03d}.yaml"
+                path.write_text(
+                    yaml.safe_dump(document, sort_keys=False, allow_unicode=True), encoding="utf-8"
+                )
+                files.append(str(path))
+        except OSError as exc:
+            raise InputFormatError(
+                f"{out}: cannot write: {exc.strerror}",
+                [Problem(str(out), f"cannot write: {exc.strerror}")],
+            ) from None
+    summary = {
+        "evaluated": result.evaluated,
+        "valid": result.valid,
+        "classes": result.classes,
+        "files": files,
+        "best_distance": result.best[-1] if result.best else None,
+        "seconds": round(result.seconds, 3),
+        "seed": seed,
+    }
+    if as_json:
+        _emit(summary)
+    else:
+        typer.echo(
+            f"evaluated {result.evaluated}: {result.valid} met the requirement, "
+            f"{result.classes} distinct classes written to {out}"
+        )
 
 
 @app.command()

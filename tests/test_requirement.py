@@ -34,6 +34,7 @@ from catalog.synthesis.requirement import (
     DOF_WEIGHT,
     DOM_WEIGHT,
     LEG_JOINT_WEIGHT,
+    LOCKED_STEP,
     NO_GEOMETRY_DISTANCE,
     PARASITIC_STEP,
     QUALIFIER_STEP,
@@ -417,9 +418,15 @@ def test_the_generic_3prrr_is_farther_from_3t0r_than_the_translational_one():
     assert (generic["dof"], generic["dom"], generic["motion"]) == (0, 0, "0T0R")  # a structure
     far = distance(req, generic)
     assert far > distance(req, analysis("fig3b_3prrr_translational")) == 0.0
-    # three DOF, three DOM and three translations away, no qualifier, nothing to hold
+    # three DOF, three DOM and three translations away, no qualifier, nothing to
+    # hold, and every joint of the structure locked
     assert far == (
-        3 * DOF_WEIGHT + 3 * DOM_WEIGHT + 3 * TRANSLATION_WEIGHT + QUALIFIER_STEP + ACTUATION_STEP
+        3 * DOF_WEIGHT
+        + 3 * DOM_WEIGHT
+        + 3 * TRANSLATION_WEIGHT
+        + QUALIFIER_STEP
+        + ACTUATION_STEP
+        + LOCKED_STEP
     )
     # the zero-mobility 3-PRRR (DOF 3, DOM 0: idle motions only) lies between them
     between = distance(req, analysis("fig3a_3prrr_zero_mobility"))

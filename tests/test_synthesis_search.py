@@ -10,15 +10,19 @@ X(u3) for two or more different directions is the translations T3: DOF 3,
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
-from catalog.io.documents import load_design
+from catalog.analysis import analyze
+from catalog.cli import app
+from catalog.io.documents import load_design, read_designs
 from catalog.kinematics.motion import MobilityOptions
 from catalog.synthesis.genome import MAX_PRISMATIC, Genome, decode_genome, random_code
-from catalog.synthesis.requirement import describes, read_requirement
+from catalog.synthesis.requirement import describes, meets, read_requirement
 from catalog.synthesis.search import evaluate, random_search
 from catalog.topology.serial_code import SerialCode
 
@@ -77,6 +81,62 @@ def test_a_random_search_is_a_function_of_its_seed() -> None:
     assert len(keys) == len(set(keys)) == first.classes
     for found in first.found:
         assert found.distance == 0.0
+        assert found.analysis is not None
+        assert found.analysis["locked"] == []  # every joint of a design kept moves
         assert describes(TRANSLATIONAL, load_design(found.document)) == []
     with pytest.raises(ValueError, match="evaluations must be 0 or more"):
         random_search(TRANSLATIONAL, -1, seed=1)
+
+
+def test_manipcat_synthesize_writes_each_class_once_and_repeats_itself(tmp_path: Path) -> None:
+    requirement = ROOT / "examples" / "requirements" / "3t0r_translational.yaml"
+    env = {"MANIPCAT_FINITE_CHECK": "false"}
+
+    def run(*args: str | Path) -> tuple[int, str]:
+        result = CliRunner().invoke(app, [str(a) for a in args], env=env)
+        return result.exit_code, result.output
+
+    code, output = run(
+        "synthesize",
+        requirement,
+        "--evaluations",
+        "40",
+        "--seed",
+        "5",
+        "--out",
+        tmp_path / "a",
+        "--json",
+    )
+    assert code == 0, output
+    summary = json.loads(output.splitlines()[-1])
+    assert summary["evaluated"] == 40
+    assert summary["classes"] == len(summary["files"]) >= 1
+    assert summary["valid"] >= summary["classes"]
+    for path in summary["files"]:
+        [design] = list(read_designs(Path(path)))
+        assert meets(TRANSLATIONAL, analyze(design, MobilityOptions(finite=False)))
+    code, _ = run(
+        "synthesize",
+        requirement,
+        "--evaluations",
+        "40",
+        "--seed",
+        "5",
+        "--out",
+        tmp_path / "b",
+        "--json",
+    )
+    assert code == 0
+    written = sorted(p.name for p in (tmp_path / "a").iterdir())
+    assert written == sorted(p.name for p in (tmp_path / "b").iterdir())
+    for name in written:
+        assert (tmp_path / "a" / name).read_text() == (tmp_path / "b" / name).read_text()
+    code, output = run("synthesize", requirement, "--budget", "1s", "--evaluations", "3")
+    assert code == 2
+    assert "give one of --budget and --evaluations" in output
+    code, output = run("synthesize", requirement, "--budget", "ten")
+    assert code == 2
+    assert "is not a duration" in output
+    code, output = run("synthesize", requirement, "--evaluations", "1", "--scheduler", "tcp://x:1")
+    assert code == 2
+    assert "not supported yet" in output

@@ -94,6 +94,9 @@ ACTUATION_STEP = 1.0
 #: requirement's DOF - DOM, an end-effector DOM above the requirement's, a motion
 #: that drifts out of its instantaneous type (the core's ``parasitic`` qualifier)
 PARASITIC_STEP = 1.0
+#: the design has joints that never move along its motion (the core's ``locked``):
+#: a joint that does nothing is not part of a design that meets a requirement
+LOCKED_STEP = 1.0
 #: per actuator away from the required count
 ACTUATOR_WEIGHT = 1.0
 #: some actuator is not on a joint at the base when ``actuator_placement: base``
@@ -765,6 +768,15 @@ def _motion_differences(
                     PARASITIC_STEP,
                 )
             )
+    locked = analysis.get("locked") or []
+    if locked:
+        out.append(
+            Difference(
+                "leg_joints",
+                f"{len(locked)} joint(s) never move: {', '.join(map(str, locked[:6]))}",
+                LOCKED_STEP,
+            )
+        )
     return out
 
 

@@ -14,6 +14,8 @@ evaluations.
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -77,7 +79,10 @@ class SearchResult:
 
     found: list[Evaluation] = field(default_factory=list)
     evaluated: int = 0
+    #: the evaluations whose design met the requirement, repeats of a class included
+    valid: int = 0
     best: list[float] = field(default_factory=list)
+    seconds: float = 0.0
 
     @property
     def classes(self) -> int:
@@ -86,25 +91,45 @@ class SearchResult:
 
 def random_search(
     requirement: Requirement,
-    evaluations: int,
+    evaluations: int | None,
     seed: int,
     options: MobilityOptions | None = None,
+    *,
+    budget: float | None = None,
+    progress: Callable[[SearchResult], None] | None = None,
 ) -> SearchResult:
-    """``evaluations`` genomes drawn at random within ``requirement`` from a
-    generator seeded by ``seed``; the designs that meet it, one per topology class."""
-    if evaluations < 0:
+    """Genomes drawn at random within ``requirement`` from a generator seeded by
+    ``seed``, until ``evaluations`` are done or ``budget`` seconds have passed
+    (whichever comes first; one of them is needed); the designs that meet the
+    requirement, one per topology class. With ``evaluations`` alone the result is
+    a function of the requirement and the seed; a time budget stops wherever the
+    machine has got to. ``progress(result)`` is called after each evaluation."""
+    if evaluations is None and budget is None:
+        raise ValueError("give evaluations or a budget")
+    if evaluations is not None and evaluations < 0:
         raise ValueError("evaluations must be 0 or more")
+    if budget is not None and budget <= 0:
+        raise ValueError("budget must be more than 0 seconds")
+    start = time.perf_counter()
+    deadline = None if budget is None else start + budget
     rng = np.random.default_rng(seed)
     result = SearchResult()
     seen: set[str] = set()
     best = UNBUILDABLE
-    for _ in range(evaluations):
+    while evaluations is None or result.evaluated < evaluations:
+        if deadline is not None and time.perf_counter() >= deadline:
+            break
         scored = evaluate(random_genome(rng, requirement), requirement, options)
         result.evaluated += 1
         best = min(best, scored.distance)
         result.best.append(best)
-        if scored.distance == 0.0 and scored.topology_key not in seen:
-            assert scored.topology_key is not None
-            seen.add(scored.topology_key)
-            result.found.append(scored)
+        if scored.distance == 0.0:
+            result.valid += 1
+            if scored.topology_key not in seen:
+                assert scored.topology_key is not None
+                seen.add(scored.topology_key)
+                result.found.append(scored)
+        result.seconds = time.perf_counter() - start
+        if progress is not None:
+            progress(result)
     return result
