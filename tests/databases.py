@@ -87,3 +87,15 @@ def postgres_database(postgres_admin: Engine) -> Iterator[str]:
     yield normalise_url(POSTGRES_URL).set(database=name).render_as_string(False)
     with postgres_admin.connect() as connection:
         connection.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
+
+
+@pytest.fixture(scope="module")
+def engine(new_database: DatabaseFactory) -> Iterator[Engine]:
+    """An engine on a new database of each backend, migrated to the head revision."""
+    from catalog.store import make_engine, upgrade
+
+    url = new_database()
+    upgrade(url)
+    made = make_engine(url)
+    yield made
+    made.dispose()

@@ -17,7 +17,7 @@ from typing import Any
 
 import pytest
 import yaml
-from databases import DatabaseFactory, new_database, postgres_admin
+from databases import engine, new_database, postgres_admin
 from sqlalchemy import Engine, text
 
 from catalog.catalogue import Catalogue, ImportInterruptedError
@@ -25,10 +25,10 @@ from catalog.catalogue.entry import Preparer
 from catalog.errors import InputFormatError
 from catalog.kinematics.motion import MobilityOptions
 from catalog.parallel import ordered_map, pool_size, process_pool
-from catalog.store import Repository, make_engine, upgrade
+from catalog.store import Repository
 from catalog.store.repository import DERIVED
 
-__all__ = ["new_database", "postgres_admin"]
+__all__ = ["engine", "new_database", "postgres_admin"]
 
 SEEDS = Path(__file__).resolve().parents[1] / "seeds"
 
@@ -36,15 +36,6 @@ SEEDS = Path(__file__).resolve().parents[1] / "seeds"
 def seed_items() -> list[tuple[int, dict[str, Any]]]:
     docs = [yaml.safe_load(p.read_text(encoding="utf-8")) for p in sorted(SEEDS.glob("*.yaml"))]
     return list(enumerate(docs, start=1))
-
-
-@pytest.fixture(scope="module")
-def engine(new_database: DatabaseFactory) -> Iterator[Engine]:
-    url = new_database()
-    upgrade(url)
-    made = make_engine(url)
-    yield made
-    made.dispose()
 
 
 @pytest.fixture(scope="module")

@@ -12,13 +12,12 @@ from __future__ import annotations
 
 import itertools
 import json
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import pytest
 import yaml
-from databases import DatabaseFactory, new_database, postgres_admin
+from databases import engine, new_database, postgres_admin
 from sqlalchemy import Engine, text
 
 from catalog.catalogue.entry import (
@@ -34,10 +33,10 @@ from catalog.kinematics.motion import MobilityOptions
 from catalog.limits import DEFAULT_LIMITS
 from catalog.model import design_dict
 from catalog.resources import serroblib_dir
-from catalog.store import Repository, make_engine, upgrade
+from catalog.store import Repository
 from catalog.topology.serial_code import decode, enumerate_codes
 
-__all__ = ["new_database", "postgres_admin"]
+__all__ = ["engine", "new_database", "postgres_admin"]
 
 SEEDS = Path(__file__).resolve().parents[1] / "seeds"
 JSON_COLUMNS = ("document", "analysis", "classification", "forms")
@@ -99,15 +98,6 @@ def test_an_entry_made_apart_encodes_the_same() -> None:
     assert not isinstance(bare, Failure)
     assert not bare.texts_
     assert encoded_row_values(bare) == kept
-
-
-@pytest.fixture(scope="module")
-def engine(new_database: DatabaseFactory) -> Iterator[Engine]:
-    url = new_database()
-    upgrade(url)
-    made = make_engine(url)
-    yield made
-    made.dispose()
 
 
 def stored_texts(engine: Engine, ident: str) -> tuple[Any, ...]:
