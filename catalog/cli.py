@@ -1199,6 +1199,10 @@ def synthesize(
         typer.Option(min=0, help="How many designs to evaluate (instead of a time budget)."),
     ] = None,
     seed: Annotated[int, typer.Option(help="The seed of the search's random draws.")] = 0,
+    method: Annotated[
+        str,
+        typer.Option(help="genetic (niched by topology class) or random (the baseline)."),
+    ] = "genetic",
     out: Annotated[
         Path, typer.Option("--out", help="The folder the distinct designs are written to.")
     ] = Path("synthesis"),
@@ -1213,13 +1217,19 @@ def synthesize(
     document in --out and prints, last, one object with ``evaluated``, ``valid``,
     ``classes`` and ``files`` (with --json). The same seed and --evaluations give
     the same designs; a --budget in time stops wherever the machine has got to.
-    The search is the random search over symmetric parallel genomes for now.
+    The search runs over symmetric parallel genomes (identical legs about an axis).
     """
     import yaml
 
+    from catalog.synthesis.evolve import genetic_search
     from catalog.synthesis.requirement import read_requirement
     from catalog.synthesis.search import random_search
 
+    searches = {"genetic": genetic_search, "random": random_search}
+    if method not in searches:
+        raise typer.BadParameter(
+            f"unknown method {method!r} (expected genetic or random)", param_hint="--method"
+        )
     if (budget is None) == (evaluations is None):
         raise typer.BadParameter("give one of --budget and --evaluations", param_hint="--budget")
     seconds = _budget_seconds(budget) if budget is not None else None
@@ -1239,7 +1249,7 @@ def synthesize(
                     detail=f"(classes {result.classes}, best distance {result.best[-1]:g})",
                 )
 
-            result = random_search(
+            result = searches[method](
                 wanted, evaluations, seed, options, budget=seconds, progress=progress
             )
         try:
@@ -1252,6 +1262,7 @@ def synthesize(
                     "synthesis": {
                         **document.get("metadata", {}).get("synthesis", {}),
                         "requirement": wanted.name or str(requirement),
+                        "method": method,
                         "seed": seed,
                         "evaluation": k,
                     },
@@ -1274,6 +1285,7 @@ def synthesize(
         "best_distance": result.best[-1] if result.best else None,
         "seconds": round(result.seconds, 3),
         "seed": seed,
+        "method": method,
     }
     if as_json:
         _emit(summary)

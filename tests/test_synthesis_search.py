@@ -21,7 +21,14 @@ from catalog.analysis import analyze
 from catalog.cli import app
 from catalog.io.documents import load_design, read_designs
 from catalog.kinematics.motion import MobilityOptions
-from catalog.synthesis.genome import MAX_PRISMATIC, Genome, decode_genome, random_code
+from catalog.synthesis.evolve import crossover, genetic_search, mutate
+from catalog.synthesis.genome import (
+    MAX_PRISMATIC,
+    Genome,
+    decode_genome,
+    random_code,
+    random_genome,
+)
 from catalog.synthesis.requirement import describes, meets, read_requirement
 from catalog.synthesis.search import evaluate, random_search
 from catalog.topology.serial_code import SerialCode
@@ -140,3 +147,62 @@ def test_manipcat_synthesize_writes_each_class_once_and_repeats_itself(tmp_path:
     code, output = run("synthesize", requirement, "--evaluations", "1", "--scheduler", "tcp://x:1")
     assert code == 2
     assert "not supported yet" in output
+
+
+def test_mutations_and_crossovers_keep_to_meaningful_codes_within_the_requirement() -> None:
+    rng = np.random.default_rng(9)
+    spherical = read_requirement(ROOT / "examples" / "requirements" / "0t3r_spherical.yaml")
+    for requirement in (TRANSLATIONAL, spherical):
+        low, high = requirement.leg_joints or (3, 6)
+        genomes = [random_genome(rng, requirement) for _ in range(20)]
+        for _ in range(300):
+            a, b = (genomes[int(i)] for i in rng.integers(0, len(genomes), 2))
+            child = mutate(rng, crossover(rng, a, b, requirement), requirement, 0.3)
+            assert child.code.problems() == []
+            assert low <= child.code.n <= high
+            assert child.code.types().count("P") <= MAX_PRISMATIC
+            if requirement is spherical:
+                assert "P" not in child.code.types()  # R only
+            assert 0 <= child.actuated < child.code.n
+            genomes[int(rng.integers(0, len(genomes)))] = child
+
+
+def test_the_genetic_search_is_a_function_of_its_seed_and_finds_valid_designs() -> None:
+    fast = MobilityOptions(finite=False)
+    first = genetic_search(TRANSLATIONAL, 80, seed=4, options=fast)
+    again = genetic_search(TRANSLATIONAL, 80, seed=4, options=fast)
+    assert first.evaluated == 80
+    assert [e.genome for e in first.found] == [e.genome for e in again.found]
+    assert first.classes >= 1
+    for found in first.found:
+        assert found.distance == 0.0
+        assert found.analysis is not None
+        assert found.analysis["motion"] == "3T0R"
+    keys = [e.topology_key for e in first.found]
+    assert len(keys) == len(set(keys))
+
+
+def test_legs_turned_onto_the_axis_or_centred_on_it_give_schoenflies_and_spherical() -> None:
+    """Turned onto the symmetry axis, the four P-R-R-R legs all generate X(z): the
+    platform is Schoenflies (3T1R, DOF 4); drawn as they come, their directions
+    differ and leave the translations. Three R-R-R legs whose axes meet at one point
+    (a concurrent set) centred on the axis all turn about that point: a spherical
+    platform (0T3R, DOF 3); off the axis the three centres differ and the legs
+    lock one another (DOF 0)."""
+    schoenflies = read_requirement(ROOT / "examples" / "requirements" / "3t1r_schoenflies.yaml")
+    aligned = evaluate(Genome(4, PRRR_PARALLEL, seed=1, radius=0.5, aligned=True), schoenflies)
+    assert aligned.analysis is not None
+    assert (aligned.analysis["dof"], aligned.analysis["motion"]) == (4, "3T1R")
+    assert aligned.analysis["motion_qualifier"]["type"] == "Schoenflies"
+    drawn = evaluate(Genome(4, PRRR_PARALLEL, seed=1, radius=0.5), schoenflies)
+    assert drawn.analysis is not None
+    assert drawn.analysis["motion"] == "3T0R"
+    spherical = read_requirement(ROOT / "examples" / "requirements" / "0t3r_spherical.yaml")
+    concurrent = SerialCode(3, 0b111, 0b11, 0b1010, 0b111)  # R-R-R meeting at one point
+    centred = evaluate(Genome(3, concurrent, seed=2, radius=0.5, centred=True), spherical)
+    assert centred.distance == 0.0
+    assert centred.analysis is not None
+    assert (centred.analysis["dof"], centred.analysis["motion"]) == (3, "0T3R")
+    apart = evaluate(Genome(3, concurrent, seed=2, radius=0.5), spherical)
+    assert apart.analysis is not None
+    assert apart.analysis["dof"] == 0

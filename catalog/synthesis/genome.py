@@ -22,10 +22,12 @@ from typing import Any
 
 import numpy as np
 
+from catalog.geometry import concurrency_point
+from catalog.kinematics.lie import skew
 from catalog.synthesis.requirement import Requirement
 from catalog.topology.serial_code import SerialCode, decode, pair_options
 
-__all__ = ["Genome", "decode_genome", "random_code", "random_genome"]
+__all__ = ["Genome", "allowed_types", "decode_genome", "random_code", "random_genome"]
 
 #: the legs' offset from the symmetry axis drawn by :func:`random_genome`, metres
 RADIUS = (0.2, 0.8)
@@ -42,7 +44,12 @@ class Genome:
     ``code`` is the leg's serial topology code, ``seed`` the draw of its generic
     geometry within the code, ``radius`` (metres) the offset of the leg's drawn
     geometry along x before it is copied, ``actuated`` the 0-based index of the
-    actuated joint of each leg (0: the joint at the base).
+    actuated joint of each leg (0: the joint at the base). ``aligned`` turns the
+    leg so that its first axis is the symmetry axis's direction (every leg then
+    shares it: Schoenflies legs give a Schoenflies platform); ``centred`` moves
+    the centre of the leg's concurrent set (x3 of the code) onto the symmetry axis,
+    in place of the offset (every leg's set then meets at one point: spherical
+    legs give a spherical platform).
     """
 
     legs: int
@@ -50,6 +57,8 @@ class Genome:
     seed: int
     radius: float
     actuated: int = 0
+    aligned: bool = False
+    centred: bool = False
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -58,6 +67,8 @@ class Genome:
             "seed": self.seed,
             "radius": self.radius,
             "actuated": self.actuated,
+            "aligned": self.aligned,
+            "centred": self.centred,
         }
 
 
@@ -67,18 +78,32 @@ def decode_genome(genome: Genome, name: str | None = None) -> dict[str, Any]:
     Raises :class:`~catalog.errors.CodeError` for a code that cannot be realised.
     """
     leg = decode(genome.code, seed=genome.seed, verify=True)
-    shift = np.array([genome.radius, 0.0, 0.0])
+    directions = np.array([j.axis.direction for j in leg.joints if j.axis is not None])
+    points = np.array(
+        [
+            j.axis.point if j.axis is not None and j.axis.point is not None else (0.0, 0.0, 0.0)
+            for j in leg.joints
+        ]
+    )
+    if genome.aligned:
+        turn = _turning(directions[0], np.array([0.0, 0.0, 1.0]))
+        directions, points = directions @ turn.T, points @ turn.T
+    concurrent = [i - 1 for i in genome.code.concurrent()]
+    if genome.centred and len(concurrent) >= 2:
+        n = directions[concurrent]
+        m = np.cross(points[concurrent], n)
+        centre, _ = concurrency_point(n, m)
+        points = points - centre
+    else:
+        points = points + np.array([genome.radius, 0.0, 0.0])
     joints = []
     for k, joint in enumerate(leg.joints):
-        axis = joint.axis
-        assert axis is not None
         entry: dict[str, Any] = {
             "type": str(joint.type),
-            "axis": {"direction": [round(float(c), 12) + 0.0 for c in axis.direction]},
+            "axis": {"direction": [round(float(c), 12) + 0.0 for c in directions[k]]},
         }
-        if axis.point is not None and joint.type == "R":
-            point = np.asarray(axis.point) + shift
-            entry["axis"]["point"] = [round(float(c), 12) + 0.0 for c in point]
+        if joint.type == "R":
+            entry["axis"]["point"] = [round(float(c), 12) + 0.0 for c in points[k]]
         if k == genome.actuated:
             entry["actuated"] = True
         joints.append(entry)
@@ -105,6 +130,18 @@ def decode_genome(genome: Genome, name: str | None = None) -> dict[str, Any]:
     }
 
 
+def _turning(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The rotation ``(3, 3)`` that turns the unit vector ``a`` onto ``b`` about
+    their common normal (a half turn about x when they are opposite)."""
+    a = a / np.linalg.norm(a)
+    axis = np.cross(a, b)
+    s, c = float(np.linalg.norm(axis)), float(a @ b)
+    if s < 1e-12:
+        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
+    k = skew(axis / s)
+    return np.eye(3) + s * k + (1.0 - c) * (k @ k)
+
+
 def random_code(
     rng: np.random.Generator, joints: int, types: frozenset[str] = frozenset({"R", "P"})
 ) -> SerialCode:
@@ -124,24 +161,61 @@ def random_code(
         bit, orientation = options[int(rng.integers(0, len(options)))]
         x1 |= bit << (k - 1)
         x2 |= orientation << (2 * (k - 1))
-    return SerialCode(joints, x0, x1, x2)
+    x3 = x4 = 0
+    if rng.random() < SET_CHANCE:  # a concurrent set of revolute axes
+        members = [k for k, r in enumerate(revolute) if r and rng.random() < 0.7]
+        if len(members) >= 2:
+            x3 = sum(1 << k for k in members)
+            x1, x2 = concurrent_pairs(joints, x1, x2, set(members))
+    elif rng.random() < SET_CHANCE:  # a parallel set
+        members = [k for k in range(joints) if rng.random() < 0.6]
+        if len(members) >= 2:
+            x4 = sum(1 << k for k in members)
+    return SerialCode(joints, x0, x1, x2, x3, x4)
 
 
-def random_genome(rng: np.random.Generator, requirement: Requirement) -> Genome:
-    """A genome within ``requirement``: its number of legs (3 when free), a number
-    of joints in its ``leg_joints`` range, joint types among its R and P (U, S and
-    C joints are groupings of R axes and come out of the relations), the actuated
-    joint at the base when the requirement says so, else anywhere."""
-    legs = requirement.legs or 3
-    low, high = requirement.leg_joints or DEFAULT_LEG_JOINTS
+#: the chance that a drawn code has a concurrent set (x3), and then a parallel set (x4)
+SET_CHANCE = 0.25
+
+
+def concurrent_pairs(joints: int, x1: int, x2: int, members: set[int]) -> tuple[int, int]:
+    """``x1``, ``x2`` made to agree with a concurrent set of ``members`` (0-based):
+    two consecutive members intersect and are not parallel (a parallel pair would
+    be coaxial), the other pairs keep what was drawn."""
+    for k in range(1, joints):
+        if k - 1 in members and k in members:
+            x1 |= 1 << (k - 1)
+            if x2 >> (2 * (k - 1)) & 3 == 0:
+                x2 |= 2 << (2 * (k - 1))  # parallel (00) -> general (10)
+    return x1, x2
+
+
+def allowed_types(requirement: Requirement) -> frozenset[str]:
+    """The single-axis joint types a leg's code may use under ``requirement``: its R
+    and P, R for U and S (groupings of revolute axes), R and P for C."""
     types = set(requirement.joint_types)
     allowed = types & {"R", "P"}
     if types & {"U", "S", "C"}:
         allowed.add("R")  # their axes are revolute ones grouped
     if "C" in types:
         allowed.add("P")
+    return frozenset(allowed or {"R"})
+
+
+#: the chance that a drawn genome turns its leg onto the symmetry axis (``aligned``)
+ALIGN_CHANCE = 0.3
+
+
+def random_genome(rng: np.random.Generator, requirement: Requirement) -> Genome:
+    """A genome within ``requirement``: its number of legs (3 when free), a number
+    of joints in its ``leg_joints`` range, joint types among its R and P (U, S and
+    C joints are groupings of R axes and come out of the relations), the actuated
+    joint at the base when the requirement says so, else anywhere; the leg turned
+    onto the symmetry axis now and then, and a concurrent set always centred on it."""
+    legs = requirement.legs or 3
+    low, high = requirement.leg_joints or DEFAULT_LEG_JOINTS
     joints = int(rng.integers(low, high + 1))
-    code = random_code(rng, joints, frozenset(allowed or {"R"}))
+    code = random_code(rng, joints, allowed_types(requirement))
     base = requirement.actuator_placement == "base"
     return Genome(
         legs=legs,
@@ -149,4 +223,6 @@ def random_genome(rng: np.random.Generator, requirement: Requirement) -> Genome:
         seed=int(rng.integers(0, 2**31)),
         radius=float(rng.uniform(*RADIUS)),
         actuated=0 if base else int(rng.integers(0, joints)),
+        aligned=bool(rng.random() < ALIGN_CHANCE),
+        centred=bool(code.x3),
     )

@@ -247,7 +247,15 @@ def _geometry(code: SerialCode, rng: np.random.Generator) -> list[dict[str, Any]
                         foot = prev_p + ((centre - prev_p) @ prev_d) * prev_d
                     else:
                         foot = prev_p + rng.uniform(-1.0, 1.0) * prev_d
-                    d = (foot - centre) / np.linalg.norm(foot - centre)
+                    gap = float(np.linalg.norm(foot - centre))
+                    if gap > 1e-9:
+                        d = (foot - centre) / gap
+                    else:  # the centre is on the previous axis: any line through it meets it
+                        d = (
+                            _perpendicular_unit(prev_d, rng)
+                            if orient == "perpendicular"
+                            else _random_unit(rng)
+                        )
                     p = centre
                 else:
                     p = prev_p + rng.uniform(-1.0, 1.0) * prev_d

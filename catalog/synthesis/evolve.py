@@ -1,0 +1,260 @@
+"""A genetic search over the genomes of :mod:`catalog.synthesis.genome`.
+
+The population is scored by :func:`catalog.synthesis.search.evaluate` (the
+distance to the requirement), shared by topology class so that it spreads over
+classes (niching: an individual's score grows with the number of others of its
+class), and renewed each generation by tournament selection, crossover of the
+legs' codes and mutation of the genes:
+
+- a joint's type (R to P or back, within the requirement's types and at most
+  :data:`~catalog.synthesis.genome.MAX_PRISMATIC` prismatic joints), the pairs it
+  belongs to kept where they still mean something and drawn again where not;
+- a pair's relation (intersection and orientation of two consecutive axes:
+  making them parallel, perpendicular, intersecting or general);
+- a joint added or removed at the platform end, within the joints per leg;
+- the geometry drawn within the code (its seed), the leg's offset, the actuated
+  joint (where the requirement lets it move).
+
+Crossover takes the first joints of one parent's code and the rest of the
+other's. Every evaluation that meets the requirement is kept, one per topology
+class, as in the random search; a run is a function of the requirement, the
+seed and the number of evaluations.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from catalog.kinematics.motion import MobilityOptions
+from catalog.synthesis.genome import (
+    DEFAULT_LEG_JOINTS,
+    MAX_PRISMATIC,
+    RADIUS,
+    Genome,
+    allowed_types,
+    concurrent_pairs,
+    random_genome,
+)
+from catalog.synthesis.requirement import Requirement
+from catalog.synthesis.search import UNBUILDABLE, Evaluation, SearchResult, evaluate
+from catalog.topology.serial_code import SerialCode, pair_options
+
+__all__ = ["GeneticOptions", "crossover", "genetic_search", "mutate"]
+
+Pair = tuple[int, int]
+
+
+@dataclass(frozen=True)
+class GeneticOptions:
+    """The genetic search's sizes and rates: ``population`` genomes a generation,
+    ``tournament`` drawn for each parent, the ``elite`` best kept as they are,
+    ``crossover`` the chance of a child from two parents, ``mutation`` the chance
+    of each kind of mutation, ``share`` the score added per other individual of the
+    same topology class."""
+
+    population: int = 32
+    tournament: int = 3
+    elite: int = 2
+    crossover: float = 0.5
+    mutation: float = 0.3
+    share: float = 0.5
+
+
+def _parts(code: SerialCode) -> tuple[list[bool], list[Pair], set[int], set[int]]:
+    """Joint types, pairs, and the 0-based members of the concurrent and parallel sets."""
+    revolute = [code.is_revolute(i) for i in range(1, code.n + 1)]
+    pairs = [(int(code.intersects(i)), code.orientation_bits(i)) for i in range(2, code.n + 1)]
+    concurrent = {i - 1 for i in code.concurrent()}
+    return revolute, pairs, concurrent, {i - 1 for i in code.parallel()}
+
+
+def _code(
+    rng: np.random.Generator,
+    revolute: list[bool],
+    pairs: list[Pair],
+    concurrent: set[int] | None = None,
+    parallel: set[int] | None = None,
+) -> SerialCode:
+    """The code of these joint types, pairs and sets: each pair that means nothing
+    for its two joint types drawn again among those that do, a set kept when two or
+    more of its members are still there (revolute ones for a concurrent set), the
+    pairs inside a concurrent set made to meet."""
+    n = len(revolute)
+    fixed: list[Pair] = []
+    for k in range(1, n):
+        options = pair_options(revolute[k - 1], revolute[k])
+        pair = pairs[k - 1] if k - 1 < len(pairs) else None
+        if pair not in options:
+            pair = options[int(rng.integers(0, len(options)))]
+        fixed.append(pair)
+    x0 = sum(1 << k for k, r in enumerate(revolute) if r)
+    x1 = sum(bit << k for k, (bit, _) in enumerate(fixed))
+    x2 = sum(o << (2 * k) for k, (_, o) in enumerate(fixed))
+    meet = {k for k in concurrent or set() if k < n and revolute[k]}
+    x3 = sum(1 << k for k in meet) if len(meet) >= 2 else 0
+    if x3:
+        x1, x2 = concurrent_pairs(n, x1, x2, meet)
+    kept = {k for k in parallel or set() if k < n}
+    x4 = sum(1 << k for k in kept) if len(kept) >= 2 else 0
+    return SerialCode(n, x0, x1, x2, x3, x4)
+
+
+def _types_ok(revolute: list[bool], types: frozenset[str]) -> bool:
+    prismatic = len(revolute) - sum(revolute)
+    return (
+        prismatic <= MAX_PRISMATIC
+        and (prismatic == 0 or "P" in types)
+        and (prismatic == len(revolute) or "R" in types)
+    )
+
+
+def mutate(
+    rng: np.random.Generator, genome: Genome, requirement: Requirement, rate: float
+) -> Genome:
+    """``genome`` with each kind of mutation applied with chance ``rate`` (at least one)."""
+    types = allowed_types(requirement)
+    low, high = requirement.leg_joints or DEFAULT_LEG_JOINTS
+    while True:
+        revolute, pairs, concurrent, parallel = _parts(genome.code)
+        seed, radius, actuated = genome.seed, genome.radius, genome.actuated
+        aligned = genome.aligned
+        changed = False
+        if rng.random() < rate and len(types) > 1:
+            k = int(rng.integers(0, len(revolute)))
+            flipped = revolute.copy()
+            flipped[k] = not flipped[k]
+            if _types_ok(flipped, types):
+                revolute, changed = flipped, True
+        if rng.random() < rate and pairs:
+            k = int(rng.integers(0, len(pairs)))
+            options = pair_options(revolute[k], revolute[k + 1])
+            pairs[k] = options[int(rng.integers(0, len(options)))]
+            changed = True
+        if rng.random() < rate:
+            if len(revolute) < high and rng.random() < 0.5:
+                added = [*revolute, "R" in types]
+                if _types_ok(added, types):
+                    revolute, pairs, changed = added, [*pairs, (0, 2)], True
+            elif len(revolute) > low:
+                revolute, pairs, changed = revolute[:-1], pairs[:-1], True
+        if rng.random() < rate:
+            seed, changed = int(rng.integers(0, 2**31)), True
+        if rng.random() < rate:
+            radius, changed = float(rng.uniform(*RADIUS)), True
+        if rng.random() < rate and requirement.actuator_placement != "base":
+            actuated, changed = int(rng.integers(0, len(revolute))), True
+        if rng.random() < rate:
+            aligned, changed = not aligned, True
+        if rng.random() < rate:  # a concurrent set made, changed or undone
+            concurrent = {k for k in range(len(revolute)) if revolute[k] and rng.random() < 0.6}
+            changed = True
+        if rng.random() < rate:  # a parallel set made, changed or undone
+            parallel = {k for k in range(len(revolute)) if rng.random() < 0.4}
+            changed = True
+        if changed:
+            code = _code(rng, revolute, pairs, concurrent, parallel)
+            return replace(
+                genome,
+                code=code,
+                seed=seed,
+                radius=radius,
+                actuated=min(actuated, code.n - 1),
+                aligned=aligned,
+                centred=bool(code.x3),
+            )
+
+
+def crossover(rng: np.random.Generator, a: Genome, b: Genome, requirement: Requirement) -> Genome:
+    """The first joints of ``a``'s leg and the rest of ``b``'s (cut at a joint drawn
+    at random), ``a``'s geometry seed and offset; the pair at the cut is kept when
+    it still means something. Falls back to ``a`` when the types would not do."""
+    ra, pa, ca, la = _parts(a.code)
+    rb, pb, cb, lb = _parts(b.code)
+    cut = int(rng.integers(1, max(len(ra), len(rb))))
+    revolute = (ra[:cut] + rb[cut:]) if cut < len(rb) else ra[:cut]
+    pairs = (pa[: cut - 1] + pb[cut - 1 :]) if cut < len(rb) else pa[: cut - 1]
+    low, high = requirement.leg_joints or DEFAULT_LEG_JOINTS
+    if not low <= len(revolute) <= high or not _types_ok(revolute, allowed_types(requirement)):
+        return a
+    concurrent = {k for k in ca if k < cut} | {k for k in cb if k >= cut}
+    parallel = {k for k in la if k < cut} | {k for k in lb if k >= cut}
+    code = _code(rng, revolute, pairs, concurrent, parallel)
+    return replace(a, code=code, actuated=min(a.actuated, code.n - 1), centred=bool(code.x3))
+
+
+def _tournament(rng: np.random.Generator, scores: list[float], size: int) -> int:
+    """The index of the best (lowest score, then first) of ``size`` drawn at random."""
+    drawn = [int(i) for i in rng.integers(0, len(scores), size)]
+    return min(drawn, key=lambda i: (scores[i], i))
+
+
+def genetic_search(
+    requirement: Requirement,
+    evaluations: int | None,
+    seed: int,
+    options: MobilityOptions | None = None,
+    *,
+    budget: float | None = None,
+    progress: Callable[[SearchResult], None] | None = None,
+    genetic: GeneticOptions | None = None,
+) -> SearchResult:
+    """The genetic search until ``evaluations`` are done or ``budget`` seconds have
+    passed (one of them is needed); what it found, as :func:`random_search` gives it."""
+    if evaluations is None and budget is None:
+        raise ValueError("give evaluations or a budget")
+    if evaluations is not None and evaluations < 0:
+        raise ValueError("evaluations must be 0 or more")
+    ga = genetic or GeneticOptions()
+    start = time.perf_counter()
+    deadline = None if budget is None else start + budget
+    rng = np.random.default_rng(seed)
+    result = SearchResult()
+    seen: set[str] = set()
+    best = UNBUILDABLE
+
+    def done() -> bool:
+        over = evaluations is not None and result.evaluated >= evaluations
+        return over or (deadline is not None and time.perf_counter() >= deadline)
+
+    def score(genome: Genome) -> Evaluation:
+        nonlocal best
+        scored = evaluate(genome, requirement, options)
+        result.evaluated += 1
+        best = min(best, scored.distance)
+        result.best.append(best)
+        if scored.distance == 0.0:
+            result.valid += 1
+            if scored.topology_key not in seen:
+                assert scored.topology_key is not None
+                seen.add(scored.topology_key)
+                result.found.append(scored)
+        result.seconds = time.perf_counter() - start
+        if progress is not None:
+            progress(result)
+        return scored
+
+    population: list[Evaluation] = []
+    while len(population) < ga.population and not done():
+        population.append(score(random_genome(rng, requirement)))
+    while not done() and population:
+        classes = Counter(e.topology_key for e in population)
+        shared = [
+            e.distance + ga.share * (classes[e.topology_key] - 1 if e.topology_key else 0)
+            for e in population
+        ]
+        ranked = sorted(range(len(population)), key=lambda i: (shared[i], i))
+        children = [population[i] for i in ranked[: ga.elite]]
+
+        while len(children) < ga.population and not done():
+            parent = population[_tournament(rng, shared, ga.tournament)].genome
+            if rng.random() < ga.crossover:
+                other = population[_tournament(rng, shared, ga.tournament)].genome
+                parent = crossover(rng, parent, other, requirement)
+            children.append(score(mutate(rng, parent, requirement, ga.mutation)))
+        population = children
+    return result
