@@ -23,7 +23,6 @@ seed and the number of evaluations.
 
 from __future__ import annotations
 
-import time
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -41,7 +40,7 @@ from catalog.synthesis.genome import (
     random_genome,
 )
 from catalog.synthesis.requirement import Requirement
-from catalog.synthesis.search import UNBUILDABLE, Evaluation, SearchResult, evaluate
+from catalog.synthesis.search import Evaluation, Run, SearchResult
 from catalog.topology.serial_code import SerialCode, pair_options
 
 __all__ = ["GeneticOptions", "crossover", "genetic_search", "mutate"]
@@ -205,39 +204,10 @@ def genetic_search(
 ) -> SearchResult:
     """The genetic search until ``evaluations`` are done or ``budget`` seconds have
     passed (one of them is needed); what it found, as :func:`random_search` gives it."""
-    if evaluations is None and budget is None:
-        raise ValueError("give evaluations or a budget")
-    if evaluations is not None and evaluations < 0:
-        raise ValueError("evaluations must be 0 or more")
     ga = genetic or GeneticOptions()
-    start = time.perf_counter()
-    deadline = None if budget is None else start + budget
+    run = Run(requirement, evaluations, options, budget, progress)
     rng = np.random.default_rng(seed)
-    result = SearchResult()
-    seen: set[str] = set()
-    best = UNBUILDABLE
-
-    def done() -> bool:
-        over = evaluations is not None and result.evaluated >= evaluations
-        return over or (deadline is not None and time.perf_counter() >= deadline)
-
-    def score(genome: Genome) -> Evaluation:
-        nonlocal best
-        scored = evaluate(genome, requirement, options)
-        result.evaluated += 1
-        best = min(best, scored.distance)
-        result.best.append(best)
-        if scored.distance == 0.0:
-            result.valid += 1
-            if scored.topology_key not in seen:
-                assert scored.topology_key is not None
-                seen.add(scored.topology_key)
-                result.found.append(scored)
-        result.seconds = time.perf_counter() - start
-        if progress is not None:
-            progress(result)
-        return scored
-
+    done, score = run.done, run.score
     population: list[Evaluation] = []
     while len(population) < ga.population and not done():
         population.append(score(random_genome(rng, requirement)))
@@ -257,4 +227,4 @@ def genetic_search(
                 parent = crossover(rng, parent, other, requirement)
             children.append(score(mutate(rng, parent, requirement, ga.mutation)))
         population = children
-    return result
+    return run.result

@@ -29,7 +29,7 @@ from catalog.kinematics.motion import MobilityOptions
 from catalog.synthesis.genome import Genome, decode_genome, random_genome
 from catalog.synthesis.requirement import Requirement, describes, distance
 
-__all__ = ["Evaluation", "SearchResult", "evaluate", "random_search"]
+__all__ = ["Evaluation", "Run", "SearchResult", "evaluate", "random_search"]
 
 #: the distance of a genome whose design cannot be built or analysed
 UNBUILDABLE = 1000.0
@@ -89,6 +89,60 @@ class SearchResult:
         return len(self.found)
 
 
+class Run:
+    """The bookkeeping of one search: when it stops (``evaluations`` done or
+    ``budget`` seconds passed; one of them is needed), each genome scored and
+    tallied into :attr:`result` (the best distance so far, the evaluations that met
+    the requirement, the first of each topology class), ``progress(result)`` after
+    each evaluation."""
+
+    def __init__(
+        self,
+        requirement: Requirement,
+        evaluations: int | None,
+        options: MobilityOptions | None,
+        budget: float | None,
+        progress: Callable[[SearchResult], None] | None,
+    ) -> None:
+        if evaluations is None and budget is None:
+            raise ValueError("give evaluations or a budget")
+        if evaluations is not None and evaluations < 0:
+            raise ValueError("evaluations must be 0 or more")
+        if budget is not None and budget <= 0:
+            raise ValueError("budget must be more than 0 seconds")
+        self.requirement = requirement
+        self.evaluations = evaluations
+        self.options = options
+        self.progress = progress
+        self.start = time.perf_counter()
+        self.deadline = None if budget is None else self.start + budget
+        self.result = SearchResult()
+        self._seen: set[str] = set()
+        self._best = UNBUILDABLE
+
+    def done(self) -> bool:
+        if self.evaluations is not None and self.result.evaluated >= self.evaluations:
+            return True
+        return self.deadline is not None and time.perf_counter() >= self.deadline
+
+    def score(self, genome: Genome) -> Evaluation:
+        scored = evaluate(genome, self.requirement, self.options)
+        result = self.result
+        result.evaluated += 1
+        self._best = min(self._best, scored.distance)
+        result.best.append(self._best)
+        if scored.distance == 0.0:
+            result.valid += 1
+            if scored.topology_key not in self._seen:
+                assert scored.topology_key is not None
+                self._seen.add(scored.topology_key)
+                result.found.append(scored)
+        result.seconds = time.perf_counter() - self.start
+        if self.progress is not None:
+            self.progress(result)
+        return scored
+
+
 def random_search(
     requirement: Requirement,
     evaluations: int | None,
@@ -104,32 +158,8 @@ def random_search(
     requirement, one per topology class. With ``evaluations`` alone the result is
     a function of the requirement and the seed; a time budget stops wherever the
     machine has got to. ``progress(result)`` is called after each evaluation."""
-    if evaluations is None and budget is None:
-        raise ValueError("give evaluations or a budget")
-    if evaluations is not None and evaluations < 0:
-        raise ValueError("evaluations must be 0 or more")
-    if budget is not None and budget <= 0:
-        raise ValueError("budget must be more than 0 seconds")
-    start = time.perf_counter()
-    deadline = None if budget is None else start + budget
+    run = Run(requirement, evaluations, options, budget, progress)
     rng = np.random.default_rng(seed)
-    result = SearchResult()
-    seen: set[str] = set()
-    best = UNBUILDABLE
-    while evaluations is None or result.evaluated < evaluations:
-        if deadline is not None and time.perf_counter() >= deadline:
-            break
-        scored = evaluate(random_genome(rng, requirement), requirement, options)
-        result.evaluated += 1
-        best = min(best, scored.distance)
-        result.best.append(best)
-        if scored.distance == 0.0:
-            result.valid += 1
-            if scored.topology_key not in seen:
-                assert scored.topology_key is not None
-                seen.add(scored.topology_key)
-                result.found.append(scored)
-        result.seconds = time.perf_counter() - start
-        if progress is not None:
-            progress(result)
-    return result
+    while not run.done():
+        run.score(random_genome(rng, requirement))
+    return run.result
