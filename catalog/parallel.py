@@ -88,9 +88,14 @@ def ordered_map(
                 while len(queue) >= ahead:
                     yield queue.popleft().result()
                 queue.append(pool.submit(function, item))
-        finally:
+        except GeneratorExit:  # the consumer stopped: nothing more is handed out
+            raise
+        except BaseException:  # reading the items failed: what was read first, then the error
             while queue:
                 yield queue.popleft().result()
+            raise
+        while queue:
+            yield queue.popleft().result()
     finally:
         for future in queue:
             future.cancel()

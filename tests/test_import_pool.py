@@ -184,6 +184,19 @@ def test_a_worker_runs_one_blas_thread_unless_told_and_maps_in_order(
         assert pool.submit(os.getenv, "OPENBLAS_NUM_THREADS").result() == "1"
         assert pool.submit(os.getenv, "OMP_NUM_THREADS").result() == "3"
         assert list(ordered_map(pool, abs, range(-5, 5), ahead=3)) == [5, 4, 3, 2, 1, 0, 1, 2, 3, 4]
+        stopped = ordered_map(pool, abs, range(-5, 5), ahead=3)
+        assert next(stopped) == 5
+        stopped.close()  # a consumer that stops early: the rest is cancelled, nothing raised
+
+        def unreadable() -> Iterator[int]:
+            yield -1
+            yield -2
+            raise OSError("the third item cannot be read")
+
+        results = ordered_map(pool, abs, unreadable(), ahead=3)
+        assert [next(results), next(results)] == [1, 2]  # what was read before the error
+        with pytest.raises(OSError, match="third item"):
+            next(results)
     with pytest.raises(ValueError, match="ahead must be at least 1"):
         list(ordered_map(pool, abs, [1], ahead=0))
 

@@ -740,6 +740,7 @@ def close_loops(
     *,
     tol: float,
     iterations: int = 200,
+    level: bool = False,
 ) -> tuple[FloatArray, FloatArray, FloatArray, float] | None:
     """Joint values ``(legs, n)``, platform position ``(3,)`` and rotation ``(3, 3)``
     that close every leg, from the guess ``qs``, ``position`` (platform rotation
@@ -750,7 +751,7 @@ def close_loops(
     I)^-1 r`` over the joint variables and the platform coordinates ``motion``
     allows; ``mu`` shrinks after a step that lowers ``|r|`` and grows otherwise.
     """
-    pose = _POSE_COORDINATES[motion]
+    pose = tuple(c for c in _POSE_COORDINATES[motion] if not level or c < 3)
     rotation = np.eye(3)
     damping = 1e-2
     r, J = _residual_and_jacobian(joints, bases, points, directions, qs, position, rotation, pose)
@@ -920,9 +921,24 @@ def _close_from_starts(
         qs = np.tile(generic, (robot.legs, 1)) + rng.uniform(-1.0, 1.0, (robot.legs, n)) * spread
         position = np.array([0.0, 0.0, dims.height])
         position[:moving] += rng.normal(0.0, 0.2, moving)
-        found = close_loops(
-            joints, bases, points, directions, robot.motion, qs, position, tol=1e-12 * size
-        )
+        found = None
+        for level in (True, False) if _motion_numbers(robot.motion)[1] >= 2 else (False,):
+            # a platform that may tilt (3T2R, 3T3R) is closed level first: the list's
+            # joint groups are those of the level platform (holding the rotation about
+            # the vertical of 2T1R or 3T1R too makes their actuations singular more often)
+            found = close_loops(
+                joints,
+                bases,
+                points,
+                directions,
+                robot.motion,
+                qs,
+                position,
+                tol=1e-12 * size,
+                level=level,
+            )
+            if found is not None:
+                break
         if found is None:
             continue
         qs, position, rotation, err = found
