@@ -26,7 +26,8 @@ actuation:
    the loop closure (each leg's last frame at its platform frame: the point and
    the joint axis) by damped minimum-norm Gauss-Newton over the legs' joint
    variables and the platform pose coordinates that the motion type allows (the
-   orientation is held at the identity for a translational platform), from
+   orientation is held at the identity for a translational platform, and a
+   platform that may tilt is closed level first), from
    several starts drawn from a generator seeded by the robot's name. A
    configuration is kept when it closes and the numeric core finds it regular
    (neither the joints' nor the end-effector's motion singular).
