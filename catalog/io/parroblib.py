@@ -490,13 +490,18 @@ class LegJoint:
         return T
 
 
-def free_angles(row: SerRobLibRow) -> list[str]:
-    """The leg's free alpha/theta symbols, in the order the angle codes follow."""
+def _free_symbols(row: SerRobLibRow, columns: tuple[str, ...]) -> list[str]:
+    """The free symbols of the leg's ``columns`` (its joint variables left out), sorted."""
     symbols: set[str] = set()
     for i, joint in enumerate(row.joints, start=1):
-        for column in ("alpha", "theta"):
+        for column in columns:
             symbols |= parse_expression(getattr(joint, column)).symbols - {f"q{i}"}
     return sorted(symbols)
+
+
+def free_angles(row: SerRobLibRow) -> list[str]:
+    """The leg's free alpha/theta symbols, in the order the angle codes follow."""
+    return _free_symbols(row, ("alpha", "theta"))
 
 
 def leg_joints(
@@ -541,7 +546,7 @@ def leg_joints(
                     bindings[symbol] = 0.0
                 elif symbol in bound:
                     bindings[symbol] = bound[symbol]
-                elif (i, column) in zeroed and column in ("a", "d"):
+                elif (i, column) in zeroed:
                     bindings[symbol] = 0.0
                 elif lengths is not None and symbol in lengths:
                     bindings[symbol] = lengths[symbol]
@@ -556,11 +561,7 @@ def leg_joints(
 
 def free_lengths(row: SerRobLibRow) -> list[str]:
     """The leg's free length symbols (in the b, a and d columns), sorted."""
-    symbols: set[str] = set()
-    for i, joint in enumerate(row.joints, start=1):
-        for column in ("b", "a", "d"):
-            symbols |= parse_expression(getattr(joint, column)).symbols - {f"q{i}"}
-    return sorted(symbols)
+    return _free_symbols(row, ("b", "a", "d"))
 
 
 def end_effector_axis(row: SerRobLibRow) -> FloatArray:
