@@ -1198,7 +1198,7 @@ def synthesize(
         int | None,
         typer.Option(min=0, help="How many designs to evaluate (instead of a time budget)."),
     ] = None,
-    seed: Annotated[int, typer.Option(help="The seed of the search's random draws.")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="The seed of the search's random draws.")] = 0,
     method: Annotated[
         str,
         typer.Option(help="genetic (niched by topology class) or random (the baseline)."),
@@ -1207,26 +1207,53 @@ def synthesize(
         Path, typer.Option("--out", help="The folder the distinct designs are written to.")
     ] = Path("synthesis"),
     scheduler: Annotated[
-        str | None, typer.Option(help="A Dask scheduler's address (not supported yet).")
+        str | None,
+        typer.Option(
+            help="A Dask scheduler's address (tcp://host:8786): evaluate on its cluster "
+            "(default: MANIPCAT_DASK_SCHEDULER, else this machine)."
+        ),
     ] = None,
+    workers: Annotated[
+        int | None,
+        typer.Option(min=1, help="Local processes evaluating designs (default: one a core)."),
+    ] = None,
+    store: Annotated[
+        bool,
+        typer.Option(
+            "--store", help="Also store the designs found in the catalogue (--database-url)."
+        ),
+    ] = False,
+    database_url: DatabaseUrl = None,
     as_json: JsonFlag = False,
 ) -> None:
     """Search for designs that meet a requirement (docs/SYNTHESIS.md).
 
     Writes each distinct design found (one per topology class) as a YAML design
-    document in --out and prints, last, one object with ``evaluated``, ``valid``,
-    ``classes`` and ``files`` (with --json). The same seed and --evaluations give
-    the same designs; a --budget in time stops wherever the machine has got to.
-    The search runs over symmetric parallel genomes (identical legs about an axis).
+    document in --out, the run's record as run.json and its report (classes,
+    diagrams, convergence plot) as report.md and report.html, and prints, last, one
+    object with ``evaluated``, ``valid``, ``classes`` and ``files`` (with --json).
+    The same seed and --evaluations give the same designs, on this machine's
+    processes or on a Dask cluster; a --budget in time stops wherever the
+    evaluations have got to. The search runs over symmetric parallel genomes
+    (identical legs about an axis). With --store the designs go into the
+    catalogue too, each with its provenance (requirement, run, generation, seed).
     """
     import yaml
 
-    from catalog.synthesis.evolve import genetic_search
+    from catalog.parallel import open_executor
+    from catalog.synthesis.report import run_report
     from catalog.synthesis.requirement import read_requirement
-    from catalog.synthesis.search import random_search
+    from catalog.synthesis.runs import (
+        METHODS,
+        RunSpec,
+        found_document,
+        run_id,
+        run_record,
+        store_found,
+        synthesize,
+    )
 
-    searches = {"genetic": genetic_search, "random": random_search}
-    if method not in searches:
+    if method not in METHODS:
         raise typer.BadParameter(
             f"unknown method {method!r} (expected genetic or random)", param_hint="--method"
         )
@@ -1234,14 +1261,16 @@ def synthesize(
         raise typer.BadParameter("give one of --budget and --evaluations", param_hint="--budget")
     seconds = _budget_seconds(budget) if budget is not None else None
     with _failing(as_json):
-        if scheduler is not None:
-            raise ManipcatError(
-                "running a synthesis on a Dask scheduler is not supported yet",
-                [Problem("scheduler", "not supported yet: leave it out to search locally")],
-            )
+        settings = _settings()
         wanted = read_requirement(requirement)
-        options = _settings().mobility_options
-        with _Progress(not as_json, "synthesis", total=evaluations, unit="evaluated") as bar:
+        spec = RunSpec(wanted, method, seed, evaluations, seconds)
+        run = run_id(spec)
+        with (
+            open_executor(
+                scheduler or settings.dask_scheduler, workers or settings.synthesis_workers
+            ) as executor,
+            _Progress(not as_json, "synthesis", total=evaluations, unit="evaluated") as bar,
+        ):
 
             def progress(result: Any) -> None:
                 bar.update(
@@ -1249,50 +1278,57 @@ def synthesize(
                     detail=f"(classes {result.classes}, best distance {result.best[-1]:g})",
                 )
 
-            result = searches[method](
-                wanted, evaluations, seed, options, budget=seconds, progress=progress
+            result = synthesize(
+                spec, options=settings.mobility_options, executor=executor, progress=progress
             )
+            where = executor.where
+        stored = None
+        if store:
+            with _catalogue(database_url) as catalogue:
+                stored = store_found(catalogue, spec, result, run)
+        record = run_record(spec, result, run, where=where, stored=stored)
         try:
             out.mkdir(parents=True, exist_ok=True)
             files = []
             for k, found in enumerate(result.found, start=1):
-                document = dict(found.document)
-                document["metadata"] = {
-                    **document.get("metadata", {}),
-                    "synthesis": {
-                        **document.get("metadata", {}).get("synthesis", {}),
-                        "requirement": wanted.name or str(requirement),
-                        "method": method,
-                        "seed": seed,
-                        "evaluation": k,
-                    },
-                }
                 path = out / f"{k:03d}.yaml"
+                document = found_document(spec, found, run)
                 path.write_text(
                     yaml.safe_dump(document, sort_keys=False, allow_unicode=True), encoding="utf-8"
                 )
                 files.append(str(path))
+            (out / "run.json").write_text(
+                json.dumps(record, indent=2, sort_keys=True) + "\n", encoding="utf-8"
+            )
+            for fmt in ("md", "html"):
+                (out / f"report.{fmt}").write_text(run_report(record, fmt), encoding="utf-8")
         except OSError as exc:
             raise InputFormatError(
                 f"{out}: cannot write: {exc.strerror}",
                 [Problem(str(out), f"cannot write: {exc.strerror}")],
             ) from None
     summary = {
+        "run": run,
         "evaluated": result.evaluated,
         "valid": result.valid,
         "classes": result.classes,
         "files": files,
-        "best_distance": result.best[-1] if result.best else None,
+        "record": str(out / "run.json"),
+        "best_distance": result.best_distance,
         "seconds": round(result.seconds, 3),
         "seed": seed,
         "method": method,
+        "where": where,
+        "stored": None if stored is None else [ident for ident, _ in stored],
+        "new": None if stored is None else sum(new for _, new in stored),
     }
     if as_json:
         _emit(summary)
     else:
         typer.echo(
-            f"evaluated {result.evaluated}: {result.valid} met the requirement, "
+            f"evaluated {result.evaluated} ({where}): {result.valid} met the requirement, "
             f"{result.classes} distinct classes written to {out}"
+            + ("" if stored is None else f", {summary['new']} new in the catalogue")
         )
 
 

@@ -26,6 +26,10 @@ options and open the same database. Nothing is read at import time: call
 | ``MANIPCAT_REPORT_MAX_DESIGNS`` | designs in one classification report | 20 000 |
 | ``MANIPCAT_IMPORT_WORKERS`` | processes preparing a bulk import's batches (1: none) | 1 a core |
 | ``MANIPCAT_IMPORT_BATCH`` | items a batch of a bulk import or rekey | 100 |
+| ``MANIPCAT_SYNTHESIS_WORKERS`` | processes evaluating a synthesis's designs (1: none) | 1 a core |
+| ``MANIPCAT_DASK_SCHEDULER`` | Dask scheduler of synthesis runs and rekeys | none (local) |
+| ``MANIPCAT_SYNTHESIS_MAX_BUDGET`` | longest time budget of one synthesis job, seconds | 3 600 |
+| ``MANIPCAT_SYNTHESIS_MAX_EVALUATIONS`` | most evaluations of one synthesis job | 1 000 000 |
 """
 
 from __future__ import annotations
@@ -64,6 +68,10 @@ class Settings(BaseSettings):
     report_max_designs: int = Field(default=20_000, ge=1)
     import_workers: int | None = Field(default=None, ge=1, le=64)
     import_batch: int = Field(default=100, ge=1, le=10_000)
+    synthesis_workers: int | None = Field(default=None, ge=1, le=64)
+    dask_scheduler: str | None = Field(default=None, min_length=1, max_length=500)
+    synthesis_max_budget: float = Field(default=3600.0, gt=0)
+    synthesis_max_evaluations: int = Field(default=1_000_000, ge=1)
 
     @property
     def limits(self) -> Limits:

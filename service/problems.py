@@ -44,6 +44,7 @@ STATUS = {
     "unsupported-media-type": 415,
     "import-interrupted": 500,
     "not-migrated": 503,
+    "scheduler-unavailable": 503,
 }
 
 TITLES = {

@@ -77,10 +77,11 @@ def test_random_codes_are_meaningful_and_keep_to_the_joint_types() -> None:
 
 def test_a_random_search_is_a_function_of_its_seed() -> None:
     fast = MobilityOptions(finite=False)
-    first = random_search(TRANSLATIONAL, 60, seed=11, options=fast)
-    again = random_search(TRANSLATIONAL, 60, seed=11, options=fast)
-    other = random_search(TRANSLATIONAL, 60, seed=12, options=fast)
+    first = random_search(TRANSLATIONAL, 60, seed=14, options=fast)
+    again = random_search(TRANSLATIONAL, 60, seed=14, options=fast)
+    other = random_search(TRANSLATIONAL, 60, seed=13, options=fast)
     assert first.evaluated == 60
+    assert first.classes >= 1
     assert [e.genome for e in first.found] == [e.genome for e in again.found]
     assert [e.genome for e in first.found] != [e.genome for e in other.found]
     assert first.best == sorted(first.best, reverse=True)  # the best never gets worse
@@ -112,6 +113,8 @@ def test_manipcat_synthesize_writes_each_class_once_and_repeats_itself(tmp_path:
         "5",
         "--out",
         tmp_path / "a",
+        "--workers",
+        "1",
         "--json",
     )
     assert code == 0, output
@@ -131,22 +134,40 @@ def test_manipcat_synthesize_writes_each_class_once_and_repeats_itself(tmp_path:
         "5",
         "--out",
         tmp_path / "b",
+        "--workers",
+        "2",
         "--json",
     )
     assert code == 0
     written = sorted(p.name for p in (tmp_path / "a").iterdir())
     assert written == sorted(p.name for p in (tmp_path / "b").iterdir())
+    assert {"run.json", "report.md", "report.html"} <= set(written)
+    page = (tmp_path / "a" / "report.html").read_text()
+    assert page.count("<svg") == 1 + summary["classes"]  # the convergence plot, a diagram a class
     for name in written:
-        assert (tmp_path / "a" / name).read_text() == (tmp_path / "b" / name).read_text()
+        if name.endswith(".yaml"):  # the same designs, byte for byte, on 1 or 2 processes
+            assert (tmp_path / "a" / name).read_text() == (tmp_path / "b" / name).read_text()
+    records = [json.loads((tmp_path / d / "run.json").read_text()) for d in "ab"]
+    assert [r["where"] for r in records] == ["local (1 process)", "local (2 processes)"]
+    for record in records:
+        record.pop("seconds"), record.pop("where")
+    assert records[0] == records[1]
+    assert records[0]["evaluated"] == 40
+    assert records[0]["seed"] == 5
+    assert [f["evaluation"] for f in records[0]["found"]] == sorted(
+        f["evaluation"] for f in records[0]["found"]
+    )
     code, output = run("synthesize", requirement, "--budget", "1s", "--evaluations", "3")
     assert code == 2
     assert "give one of --budget and --evaluations" in output
     code, output = run("synthesize", requirement, "--budget", "ten")
     assert code == 2
     assert "is not a duration" in output
-    code, output = run("synthesize", requirement, "--evaluations", "1", "--scheduler", "tcp://x:1")
+    code, output = run(
+        "synthesize", requirement, "--evaluations", "1", "--scheduler", "tcp://127.0.0.1:9"
+    )
     assert code == 2
-    assert "not supported yet" in output
+    assert "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in output
 
 
 def test_mutations_and_crossovers_keep_to_meaningful_codes_within_the_requirement() -> None:
@@ -206,3 +227,27 @@ def test_legs_turned_onto_the_axis_or_centred_on_it_give_schoenflies_and_spheric
     apart = evaluate(Genome(3, concurrent, seed=2, radius=0.5), spherical)
     assert apart.analysis is not None
     assert apart.analysis["dof"] == 0
+
+
+def test_a_later_joint_on_the_axis_lays_the_base_axes_across_and_copies_cannot_be_held() -> None:
+    """Four R-R-R-R-R legs, the first three axes parallel and the last two parallel
+    to one another and perpendicular to them, the fourth axis turned onto the
+    symmetry axis: each leg's one constraint is a couple normal to both directions,
+    and four such couples across the vertical leave the Schoenflies motion (3T1R,
+    DOF 4) with every base axis horizontal, each leg's its own way. Holding the four
+    base actuators does not hold the platform at a configuration where the legs are
+    rotated copies: each leg's actuation is one linear condition on the platform's
+    (v, w_z), and rotated copies share its (v_z, w_z) part, so four conditions span
+    at most three dimensions and a screw about the vertical stays free."""
+    schoenflies = read_requirement(ROOT / "examples" / "requirements" / "3t1r_schoenflies.yaml")
+    uuu_zz = SerialCode(5, 0b11111, 0, 0b01 << 4, 0, 0)  # 3-4 perpendicular, others parallel
+    genome = Genome(4, uuu_zz, seed=1, radius=0.5, aligned=True, aligned_joint=3)
+    document = decode_genome(genome)
+    first = document["legs"][0]["joints"][0]["axis"]["direction"]
+    assert first[2] == 0.0  # the base axis lies across the vertical
+    scored = evaluate(genome, schoenflies)
+    assert scored.analysis is not None
+    assert (scored.analysis["dof"], scored.analysis["motion"]) == (4, "3T1R")
+    assert scored.analysis["motion_qualifier"]["type"] == "Schoenflies"
+    assert scored.analysis["actuation"]["holds_end_effector"] is False
+    assert scored.distance == 1.0  # the actuation alone misses the requirement

@@ -36,6 +36,7 @@ from catalog.kinematics.motion import MobilityOptions
 from catalog.limits import STORED_LIMITS, Limits
 from catalog.model import Design, canonical_json, content_hash
 from catalog.parallel import pool_size, process_pool
+from catalog.synthesis.runs import provenance as synthesis_provenance
 
 Position = int | str
 
@@ -389,5 +390,9 @@ def row_values(entry: Entry) -> dict[str, Any]:
             name: {"key": form.key, "order": list(form.order)} for name, form in entry.forms.items()
         },
         "search_text": entry.search_text,
-        "source": provenance(entry.document, entry.source) or entry.source,
+        "source": (
+            provenance(entry.document, entry.source)
+            or synthesis_provenance(entry.document, entry.source)
+            or entry.source
+        ),
     }

@@ -30,17 +30,19 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from catalog.kinematics.motion import MobilityOptions
+from catalog.parallel import Executor
 from catalog.synthesis.genome import (
     DEFAULT_LEG_JOINTS,
     MAX_PRISMATIC,
     RADIUS,
     Genome,
+    aligned_joint,
     allowed_types,
     concurrent_pairs,
     random_genome,
 )
 from catalog.synthesis.requirement import Requirement
-from catalog.synthesis.search import Evaluation, Run, SearchResult
+from catalog.synthesis.search import Run, SearchResult
 from catalog.topology.serial_code import SerialCode, pair_options
 
 __all__ = ["GeneticOptions", "crossover", "genetic_search", "mutate"]
@@ -121,7 +123,7 @@ def mutate(
     while True:
         revolute, pairs, concurrent, parallel = _parts(genome.code)
         seed, radius, actuated = genome.seed, genome.radius, genome.actuated
-        aligned = genome.aligned
+        aligned, joint = genome.aligned, genome.aligned_joint
         changed = False
         if rng.random() < rate and len(types) > 1:
             k = int(rng.integers(0, len(revolute)))
@@ -149,6 +151,8 @@ def mutate(
             actuated, changed = int(rng.integers(0, len(revolute))), True
         if rng.random() < rate:
             aligned, changed = not aligned, True
+        if rng.random() < rate:  # another joint turned onto the axis
+            joint, changed = aligned_joint(rng, len(revolute)), True
         if rng.random() < rate:  # a concurrent set made, changed or undone
             concurrent = {k for k in range(len(revolute)) if revolute[k] and rng.random() < 0.6}
             changed = True
@@ -164,6 +168,7 @@ def mutate(
                 radius=radius,
                 actuated=min(actuated, code.n - 1),
                 aligned=aligned,
+                aligned_joint=min(joint, code.n - 1),
                 centred=bool(code.x3),
             )
 
@@ -183,7 +188,13 @@ def crossover(rng: np.random.Generator, a: Genome, b: Genome, requirement: Requi
     concurrent = {k for k in ca if k < cut} | {k for k in cb if k >= cut}
     parallel = {k for k in la if k < cut} | {k for k in lb if k >= cut}
     code = _code(rng, revolute, pairs, concurrent, parallel)
-    return replace(a, code=code, actuated=min(a.actuated, code.n - 1), centred=bool(code.x3))
+    return replace(
+        a,
+        code=code,
+        actuated=min(a.actuated, code.n - 1),
+        aligned_joint=min(a.aligned_joint, code.n - 1),
+        centred=bool(code.x3),
+    )
 
 
 def _tournament(rng: np.random.Generator, scores: list[float], size: int) -> int:
@@ -201,30 +212,33 @@ def genetic_search(
     budget: float | None = None,
     progress: Callable[[SearchResult], None] | None = None,
     genetic: GeneticOptions | None = None,
+    executor: Executor | None = None,
 ) -> SearchResult:
     """The genetic search until ``evaluations`` are done or ``budget`` seconds have
-    passed (one of them is needed); what it found, as :func:`random_search` gives it."""
+    passed (one of them is needed); what it found, as :func:`random_search` gives it.
+    Each generation's children are bred from the one before, then evaluated as one
+    batch by ``executor``."""
     ga = genetic or GeneticOptions()
-    run = Run(requirement, evaluations, options, budget, progress)
+    run = Run(requirement, evaluations, options, budget, progress, executor)
     rng = np.random.default_rng(seed)
-    done, score = run.done, run.score
-    population: list[Evaluation] = []
-    while len(population) < ga.population and not done():
-        population.append(score(random_genome(rng, requirement)))
-    while not done() and population:
+    first = [random_genome(rng, requirement) for _ in range(run.room(ga.population))]
+    population = run.score_all(first)
+    generation = 0
+    while not run.done() and population:
+        generation += 1
         classes = Counter(e.topology_key for e in population)
         shared = [
             e.distance + ga.share * (classes[e.topology_key] - 1 if e.topology_key else 0)
             for e in population
         ]
         ranked = sorted(range(len(population)), key=lambda i: (shared[i], i))
-        children = [population[i] for i in ranked[: ga.elite]]
-
-        while len(children) < ga.population and not done():
+        elite = [population[i] for i in ranked[: ga.elite]]
+        bred: list[Genome] = []
+        for _ in range(run.room(ga.population - len(elite))):
             parent = population[_tournament(rng, shared, ga.tournament)].genome
             if rng.random() < ga.crossover:
                 other = population[_tournament(rng, shared, ga.tournament)].genome
                 parent = crossover(rng, parent, other, requirement)
-            children.append(score(mutate(rng, parent, requirement, ga.mutation)))
-        population = children
+            bred.append(mutate(rng, parent, requirement, ga.mutation))
+        population = elite + run.score_all(bred, generation)
     return run.result

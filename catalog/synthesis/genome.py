@@ -27,7 +27,14 @@ from catalog.kinematics.lie import skew
 from catalog.synthesis.requirement import Requirement
 from catalog.topology.serial_code import SerialCode, decode, pair_options
 
-__all__ = ["Genome", "allowed_types", "decode_genome", "random_code", "random_genome"]
+__all__ = [
+    "Genome",
+    "aligned_joint",
+    "allowed_types",
+    "decode_genome",
+    "random_code",
+    "random_genome",
+]
 
 #: the legs' offset from the symmetry axis drawn by :func:`random_genome`, metres
 RADIUS = (0.2, 0.8)
@@ -45,8 +52,12 @@ class Genome:
     geometry within the code, ``radius`` (metres) the offset of the leg's drawn
     geometry along x before it is copied, ``actuated`` the 0-based index of the
     actuated joint of each leg (0: the joint at the base). ``aligned`` turns the
-    leg so that its first axis is the symmetry axis's direction (every leg then
-    shares it: Schoenflies legs give a Schoenflies platform); ``centred`` moves
+    leg so that the axis of its joint ``aligned_joint`` (0-based; 0, the first
+    axis, by default) is the symmetry axis's direction (every leg then shares it:
+    legs that generate a Schoenflies group about it give a Schoenflies platform,
+    and with a later joint aligned the joints before it may lie across the axis,
+    each leg's own way, so that actuators at the base on them differ);
+    ``centred`` moves
     the centre of the leg's concurrent set (x3 of the code) onto the symmetry axis,
     in place of the offset (every leg's set then meets at one point: spherical
     legs give a spherical platform).
@@ -59,6 +70,7 @@ class Genome:
     actuated: int = 0
     aligned: bool = False
     centred: bool = False
+    aligned_joint: int = 0
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -68,6 +80,7 @@ class Genome:
             "radius": self.radius,
             "actuated": self.actuated,
             "aligned": self.aligned,
+            "aligned_joint": self.aligned_joint,
             "centred": self.centred,
         }
 
@@ -86,7 +99,7 @@ def decode_genome(genome: Genome, name: str | None = None) -> dict[str, Any]:
         ]
     )
     if genome.aligned:
-        turn = _turning(directions[0], np.array([0.0, 0.0, 1.0]))
+        turn = _turning(directions[genome.aligned_joint], np.array([0.0, 0.0, 1.0]))
         directions, points = directions @ turn.T, points @ turn.T
     concurrent = [i - 1 for i in genome.code.concurrent()]
     if genome.centred and len(concurrent) >= 2:
@@ -217,12 +230,23 @@ def random_genome(rng: np.random.Generator, requirement: Requirement) -> Genome:
     joints = int(rng.integers(low, high + 1))
     code = random_code(rng, joints, allowed_types(requirement))
     base = requirement.actuator_placement == "base"
+    seed = int(rng.integers(0, 2**31))
+    radius = float(rng.uniform(*RADIUS))
+    actuated = 0 if base else int(rng.integers(0, joints))
+    aligned = bool(rng.random() < ALIGN_CHANCE)
     return Genome(
         legs=legs,
         code=code,
-        seed=int(rng.integers(0, 2**31)),
-        radius=float(rng.uniform(*RADIUS)),
-        actuated=0 if base else int(rng.integers(0, joints)),
-        aligned=bool(rng.random() < ALIGN_CHANCE),
+        seed=seed,
+        radius=radius,
+        actuated=actuated,
+        aligned=aligned,
         centred=bool(code.x3),
+        aligned_joint=aligned_joint(rng, joints) if aligned else 0,
     )
+
+
+def aligned_joint(rng: np.random.Generator, joints: int) -> int:
+    """The joint of a leg of ``joints`` joints to align with the symmetry axis: the
+    first one half the time, else any."""
+    return 0 if rng.random() < 0.5 else int(rng.integers(0, joints))

@@ -10,13 +10,20 @@ seeded by ``seed`` and keeps one design per topology class (the topology key of
 among those that meet the requirement: the baseline a guided search is measured
 against. A run is a function of the requirement, the seed and the number of
 evaluations.
+
+A search draws its genomes in the parent process and has them evaluated in
+batches by an :class:`~catalog.parallel.Executor` (this process by default, the
+machine's process pool or a Dask cluster), which hands the evaluations back in
+the batch's order; the tally (best distance, classes, deduplication by topology
+key) is the parent's alone. The batches and the draws do not depend on the
+executor, so a run finds the same designs wherever it is evaluated.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -26,13 +33,16 @@ from catalog.errors import ManipcatError
 from catalog.io.documents import load_design
 from catalog.isomorphism import design_keys
 from catalog.kinematics.motion import MobilityOptions
+from catalog.parallel import Executor, LocalExecutor
 from catalog.synthesis.genome import Genome, decode_genome, random_genome
 from catalog.synthesis.requirement import Requirement, describes, distance
 
-__all__ = ["Evaluation", "Run", "SearchResult", "evaluate", "random_search"]
+__all__ = ["BATCH", "Evaluation", "Run", "SearchResult", "evaluate", "random_search"]
 
 #: the distance of a genome whose design cannot be built or analysed
 UNBUILDABLE = 1000.0
+#: genomes a random search draws and has evaluated at once
+BATCH = 32
 
 
 @dataclass(frozen=True)
@@ -47,6 +57,10 @@ class Evaluation:
     analysis: dict[str, Any] | None
     topology_key: str | None
     problem: str | None = None
+    #: the generation the genome was bred in (0: drawn at random), and its rank
+    #: among the run's evaluations (from 1); the run sets them
+    generation: int = 0
+    index: int = 0
 
 
 def evaluate(
@@ -71,6 +85,11 @@ def evaluate(
     return Evaluation(genome, document, score, analysis, key)
 
 
+def _evaluate_task(task: tuple[Genome, Requirement, MobilityOptions | None]) -> Evaluation:
+    """:func:`evaluate` of one task, as an executor's worker runs it."""
+    return evaluate(*task)
+
+
 @dataclass
 class SearchResult:
     """What a search found: one evaluation per topology class meeting the
@@ -83,18 +102,25 @@ class SearchResult:
     valid: int = 0
     best: list[float] = field(default_factory=list)
     seconds: float = 0.0
+    #: ``(evaluated, best distance, classes)`` after each batch
+    convergence: list[tuple[int, float, int]] = field(default_factory=list)
 
     @property
     def classes(self) -> int:
         return len(self.found)
 
+    @property
+    def best_distance(self) -> float | None:
+        return self.best[-1] if self.best else None
+
 
 class Run:
     """The bookkeeping of one search: when it stops (``evaluations`` done or
-    ``budget`` seconds passed; one of them is needed), each genome scored and
-    tallied into :attr:`result` (the best distance so far, the evaluations that met
-    the requirement, the first of each topology class), ``progress(result)`` after
-    each evaluation."""
+    ``budget`` seconds passed; one of them is needed), each batch of genomes
+    evaluated by ``executor`` (this process when none is given) and tallied into
+    :attr:`result` in the batch's order (the best distance so far, the evaluations
+    that met the requirement, the first of each topology class), ``progress(result)``
+    after each evaluation."""
 
     def __init__(
         self,
@@ -103,6 +129,7 @@ class Run:
         options: MobilityOptions | None,
         budget: float | None,
         progress: Callable[[SearchResult], None] | None,
+        executor: Executor | None = None,
     ) -> None:
         if evaluations is None and budget is None:
             raise ValueError("give evaluations or a budget")
@@ -114,6 +141,7 @@ class Run:
         self.evaluations = evaluations
         self.options = options
         self.progress = progress
+        self.executor: Executor = executor or LocalExecutor(1)
         self.start = time.perf_counter()
         self.deadline = None if budget is None else self.start + budget
         self.result = SearchResult()
@@ -125,10 +153,38 @@ class Run:
             return True
         return self.deadline is not None and time.perf_counter() >= self.deadline
 
-    def score(self, genome: Genome) -> Evaluation:
-        scored = evaluate(genome, self.requirement, self.options)
+    def room(self, wanted: int) -> int:
+        """How many of ``wanted`` more evaluations the run may still make."""
+        if self.evaluations is None:
+            return wanted
+        return max(0, min(wanted, self.evaluations - self.result.evaluated))
+
+    def score_all(self, genomes: list[Genome], generation: int = 0) -> list[Evaluation]:
+        """Evaluate ``genomes`` (those the run has room for) with the executor and
+        tally them in order; stops early, the rest cancelled, when the time budget
+        runs out. Returns the evaluations tallied."""
+        batch = genomes[: self.room(len(genomes))]
+        tasks = [(genome, self.requirement, self.options) for genome in batch]
+        scored: list[Evaluation] = []
+        results = self.executor.map(_evaluate_task, tasks)
+        try:
+            for evaluation in results:
+                scored.append(self._tally(evaluation, generation))
+                if self.done():
+                    break
+        finally:
+            close = getattr(results, "close", None)
+            if close is not None:
+                close()
+        result = self.result
+        if scored:
+            result.convergence.append((result.evaluated, self._best, result.classes))
+        return scored
+
+    def _tally(self, evaluation: Evaluation, generation: int) -> Evaluation:
         result = self.result
         result.evaluated += 1
+        scored = replace(evaluation, generation=generation, index=result.evaluated)
         self._best = min(self._best, scored.distance)
         result.best.append(self._best)
         if scored.distance == 0.0:
@@ -151,15 +207,18 @@ def random_search(
     *,
     budget: float | None = None,
     progress: Callable[[SearchResult], None] | None = None,
+    executor: Executor | None = None,
 ) -> SearchResult:
     """Genomes drawn at random within ``requirement`` from a generator seeded by
-    ``seed``, until ``evaluations`` are done or ``budget`` seconds have passed
-    (whichever comes first; one of them is needed); the designs that meet the
-    requirement, one per topology class. With ``evaluations`` alone the result is
-    a function of the requirement and the seed; a time budget stops wherever the
-    machine has got to. ``progress(result)`` is called after each evaluation."""
-    run = Run(requirement, evaluations, options, budget, progress)
+    ``seed``, :data:`BATCH` at a time, until ``evaluations`` are done or ``budget``
+    seconds have passed (whichever comes first; one of them is needed); the
+    designs that meet the requirement, one per topology class. With
+    ``evaluations`` alone the result is a function of the requirement and the
+    seed, whatever the ``executor``; a time budget stops wherever the machine has
+    got to. ``progress(result)`` is called after each evaluation."""
+    run = Run(requirement, evaluations, options, budget, progress, executor)
     rng = np.random.default_rng(seed)
     while not run.done():
-        run.score(random_genome(rng, requirement))
+        genomes = [random_genome(rng, requirement) for _ in range(run.room(BATCH))]
+        run.score_all(genomes)
     return run.result
