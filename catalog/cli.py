@@ -738,13 +738,39 @@ def db_check(database_url: DatabaseUrl = None, as_json: JsonFlag = False) -> Non
 
 
 @db_app.command("rekey")
-def db_rekey(database_url: DatabaseUrl = None, as_json: JsonFlag = False) -> None:
+def db_rekey(
+    reanalyse: Annotated[
+        bool,
+        typer.Option(
+            "--reanalyse/--keys-only",
+            help="Analyse every design again (the default), or key it again and keep "
+            "its stored analysis.",
+        ),
+    ] = True,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            help="A Dask scheduler's address: work on its cluster "
+            "(default: MANIPCAT_DASK_SCHEDULER, else this machine)."
+        ),
+    ] = None,
+    workers: Annotated[
+        int | None,
+        typer.Option(min=1, help="Local processes (default: MANIPCAT_IMPORT_WORKERS, one a core)."),
+    ] = None,
+    database_url: DatabaseUrl = None,
+    as_json: JsonFlag = False,
+) -> None:
     """Recompute the keys, analysis and classification of every stored design.
 
     Run it after an upgrade of the library that changes the keys, the canonical
-    form or the analysis. A document the library now rejects is listed and left
-    as it is (exit status 2).
+    form or the analysis (--keys-only when only the keys changed). Each page of
+    designs is worked out on this machine's processes or on a Dask cluster
+    (--scheduler). A document the library now rejects is listed and left as it
+    is (exit status 2).
     """
+    from catalog.parallel import open_executor
+
     errors: list[dict[str, Any]] = []
 
     def rejected(ident: str, exc: ManipcatError) -> None:
@@ -753,10 +779,16 @@ def db_rekey(database_url: DatabaseUrl = None, as_json: JsonFlag = False) -> Non
     with (
         _failing(as_json),
         _catalogue(database_url) as catalogue,
+        open_executor(
+            scheduler or _settings().dask_scheduler, workers or _settings().import_workers
+        ) as executor,
         _Progress(not as_json, "rekey", total=catalogue.store.count()) as bar,
     ):
         changed = catalogue.rekey(
-            progress=lambda done, total: bar.update(done, total=total), on_error=rejected
+            progress=lambda done, total: bar.update(done, total=total),
+            on_error=rejected,
+            reanalyse=reanalyse,
+            executor=executor,
         )
     result: dict[str, Any] = {"rekeyed": changed}
     if errors:
@@ -1167,24 +1199,14 @@ def report(
         typer.echo(f"wrote the {fmt} report of {read} designs to {output}")
 
 
-_BUDGET_UNITS = {"s": 1.0, "m": 60.0, "h": 3600.0}
-
-
 def _budget_seconds(text: str) -> float:
     """``"90"``, ``"90s"``, ``"10m"``, ``"1h"`` as seconds (more than 0)."""
-    raw = text.strip().lower()
-    unit = _BUDGET_UNITS.get(raw[-1:]) if raw else None
-    number = raw[:-1] if unit is not None else raw
+    from catalog.catalogue.synthesis import budget_seconds
+
     try:
-        seconds = float(number) * (unit or 1.0)
-    except ValueError:
-        raise typer.BadParameter(
-            f"{text!r} is not a duration (seconds, or with a unit: 90s, 10m, 1h)",
-            param_hint="--budget",
-        ) from None
-    if not seconds > 0 or seconds == float("inf"):
-        raise typer.BadParameter("the budget must be more than 0 seconds", param_hint="--budget")
-    return seconds
+        return budget_seconds(text)
+    except InputFormatError as exc:
+        raise typer.BadParameter(exc.problems[0].message, param_hint="--budget") from None
 
 
 @app.command()

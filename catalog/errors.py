@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -35,12 +36,26 @@ class ManipcatError(Exception):
         self.problems: list[Problem] = list(problems or [])
         super().__init__(message)
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickled as its class, message and attributes, whatever its ``__init__``
+        takes: an error raised in a worker process reaches the parent as it was."""
+        return (_restored, (type(self), self.args, self.__dict__))
+
     def as_dict(self) -> dict[str, object]:
         return {
             "kind": self.kind,
             "message": str(self),
             "problems": [p.as_dict() for p in self.problems],
         }
+
+
+def _restored(
+    cls: type[ManipcatError], args: tuple[Any, ...], state: dict[str, Any]
+) -> ManipcatError:
+    error = cls.__new__(cls)
+    Exception.__init__(error, *args)
+    error.__dict__.update(state)
+    return error
 
 
 class DesignError(ManipcatError):

@@ -9,6 +9,7 @@ every error reply.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from typing import Any
@@ -27,7 +28,7 @@ from catalog.store.database import require_migrated
 from catalog.store.jobs import JobRunner
 from service import problems, schemas
 from service.deps import known_query
-from service.routers import catalogue, designs, queries
+from service.routers import catalogue, designs, queries, synthesis
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -48,9 +49,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             app.state.engine = engine
             app.state.jobs = runner
             app.state.cpu_limiter = CapacityLimiter(cfg.workers)
+            app.state.stopping = stopping = threading.Event()
             try:
                 yield
             finally:
+                stopping.set()  # a running synthesis stops at its next evaluation
                 runner.shutdown(wait=True, timeout=10)
                 catalogue.close()
         finally:
@@ -65,7 +68,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = cfg
     problems.install(app)
-    routers = (designs.router, queries.router, catalogue.router)
+    routers = (designs.router, queries.router, catalogue.router, synthesis.router)
     for router in routers:
         app.include_router(router)
     app.state.route_methods = [
@@ -109,7 +112,12 @@ def spec(app: FastAPI) -> dict[str, Any]:
     document = schemas.document_schema()
     components.update(document.pop("$defs", {}))
     components["DesignDocument"] = document
-    for model in (schemas.ProblemDetails, schemas.IsomorphismQuery, schemas.CompareQuery):
+    for model in (
+        schemas.ProblemDetails,
+        schemas.IsomorphismQuery,
+        schemas.CompareQuery,
+        schemas.SynthesisRequest,
+    ):
         found = model.model_json_schema(ref_template="#/components/schemas/{model}")
         components.update(found.pop("$defs", {}))
         components[model.__name__] = found

@@ -20,8 +20,11 @@ from typing import Any, Literal, TypeVar
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 
 from catalog import catalogue, store
+from catalog.catalogue.synthesis import MAX_SEED
 from catalog.errors import InputFormatError
 from catalog.model import Document, problems_from_pydantic
+from catalog.synthesis.requirement import Requirement
+from catalog.synthesis.runs import Method
 
 Query = TypeVar("Query", bound=BaseModel)
 
@@ -147,6 +150,29 @@ def parse_query(model: type[Query], data: Mapping[str, Any]) -> Query:
         problems = problems_from_pydantic(exc)
         listed = "; ".join(str(p) for p in problems)
         raise InputFormatError(f"invalid query: {listed}", problems) from None
+
+
+class SynthesisRequest(BaseModel):
+    """A synthesis run asked of the service: a requirement, the search, when it stops
+    (``evaluations`` done or ``budget`` passed: one of them or both), and whether the
+    designs found are stored."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    requirement: Requirement = Field(
+        description="a requirement document (manipcat-requirement/1, docs/SYNTHESIS.md)"
+    )
+    method: Method = "genetic"
+    seed: int = Field(0, ge=0, le=MAX_SEED, description="the seed of the search's random draws")
+    evaluations: int | None = Field(
+        None, ge=1, description="how many designs to evaluate (MANIPCAT_SYNTHESIS_MAX_EVALUATIONS)"
+    )
+    budget: float | str | None = Field(
+        None,
+        description="how long to search: seconds, or with a unit (90s, 10m, 1h); "
+        "at most MANIPCAT_SYNTHESIS_MAX_BUDGET",
+    )
+    store: bool = Field(True, description="store the designs found in the catalogue")
 
 
 class CompareQuery(BaseModel):
@@ -278,6 +304,21 @@ Job = record_schema(
     store.JobRecord,
     doc="A bulk-import job: its status, counts and report.",
     exclude=("owner", "heartbeat_at"),
+)
+
+
+SynthesisJob = record_schema(
+    "SynthesisJob",
+    store.JobRecord,
+    doc="A synthesis job: its status, the run's figures so far and its report (the "
+    "spec and figures while it runs; the run's record, each class found, when done).",
+    exclude=("owner", "heartbeat_at"),
+    url=str,
+    evaluated=int,
+    classes=int,
+    valid=int,
+    best_distance=float | None,
+    seconds=float,
 )
 
 

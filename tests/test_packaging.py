@@ -63,6 +63,45 @@ def dev_requirements() -> list[str]:
     return list(PYPROJECT["project"]["optional-dependencies"]["dev"])
 
 
+def feature_requirements() -> list[str]:
+    """The optional extras a user installs for a feature (``dask``), not ``dev``."""
+    extras = PYPROJECT["project"]["optional-dependencies"]
+    return [spec for name, specs in extras.items() if name != "dev" for spec in specs]
+
+
+def guarded_imports(folders: tuple[str, ...], modules: set[str]) -> dict[str, set[str]]:
+    """Each import of ``modules`` in ``folders`` that is not inside a function, under
+    a ``try`` that catches ``ImportError``: the places where an optional extra's
+    package would be needed at import time. Empty when every one is lazy and guarded."""
+    loose: dict[str, set[str]] = {}
+    for folder in folders:
+        for path in project_files(f"{folder}/**/*.py"):
+            tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+            guarded: set[int] = set()
+            for function in ast.walk(tree):
+                if not isinstance(function, ast.FunctionDef | ast.AsyncFunctionDef):
+                    continue
+                for node in ast.walk(function):
+                    catches = isinstance(node, ast.Try) and any(
+                        isinstance(h.type, ast.Name) and h.type.id == "ImportError"
+                        for h in node.handlers
+                    )
+                    if catches:
+                        guarded |= {id(n) for stmt in node.body for n in ast.walk(stmt)}
+            for node in ast.walk(tree):
+                if isinstance(node, ast.Import):
+                    names = [alias.name for alias in node.names]
+                elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                    names = [node.module]
+                else:
+                    continue
+                for name in names:
+                    top = name.partition(".")[0]
+                    if top in modules and id(node) not in guarded:
+                        loose.setdefault(top, set()).add(str(path.relative_to(ROOT)))
+    return loose
+
+
 def lock() -> dict[str, str]:
     pins = {}
     for number, line in enumerate((ROOT / "requirements.lock").read_text().splitlines(), 1):
@@ -181,15 +220,23 @@ def distributions_of(modules: dict[str, set[str]]) -> dict[str, set[str]]:
 
 
 def test_every_runtime_import_is_a_runtime_dependency():
+    """Or a feature's extra (``manipcat[dask]``), imported only where the feature is
+    used and named when it is missing."""
     imports = third_party_imports(RUNTIME)
     assert {"numpy", "networkx", "sqlalchemy", "alembic", "fastapi", "rich"} <= set(imports)
     declared = requirement_names(runtime_requirements())
+    features = requirement_names(feature_requirements())
+    assert "distributed" in features
+    providers = distributions_of(imports)
     undeclared = {
         module: sorted(imports[module])
-        for module, dists in distributions_of(imports).items()
-        if not dists & declared
+        for module, dists in providers.items()
+        if not dists & (declared | features)
     }
     assert undeclared == {}
+    optional = {module for module, dists in providers.items() if not dists & declared}
+    assert optional == {"distributed"}
+    assert guarded_imports(RUNTIME, optional) == {}
 
 
 def test_every_test_and_bench_import_is_a_dependency():

@@ -24,12 +24,13 @@ from sqlalchemy import Engine, inspect, text, update
 
 from catalog.analysis import analyze
 from catalog.catalogue import Catalogue
-from catalog.errors import DesignError, LimitExceededError
+from catalog.errors import DesignError, LimitExceededError, ManipcatError
 from catalog.io.documents import load_design
 from catalog.isomorphism import classes, design_keys, level_graph
 from catalog.kinematics.motion import MobilityOptions
 from catalog.limits import Limits
 from catalog.model import canonical_json, content_hash
+from catalog.parallel import LocalExecutor
 from catalog.store import (
     ConflictError,
     InvalidQueryError,
@@ -721,6 +722,47 @@ def test_rekey_reports_documents_the_library_rejects(
     rejected: list[str] = []
     assert repo.rekey(on_error=lambda i, exc: rejected.append(i)) == 0
     assert rejected == [ident]
+
+
+def test_rekey_on_a_process_pool_repairs_the_same_rows_and_names_the_rejected(
+    repo: Catalogue, scratch_engine: Engine
+) -> None:
+    """The pages worked out by two processes: the tampered rows repaired as in this
+    process, a rejected document's error crossing back whole; ``reanalyse=False``
+    keys again and keeps the stored analysis (one it can still read)."""
+    assert repo.seed(SEEDS) == 33
+    first, second, third = repo.store.list(limit=3)[0]
+    broken = repo.add(seed_document("ur5"), dedup="none").id
+    noted = {**second.analysis, "note": "stale"}
+    with scratch_engine.begin() as connection:
+        connection.execute(
+            update(DesignRow).where(DesignRow.id == first.id).values(topology_key="stale")
+        )
+        connection.execute(
+            update(DesignRow).where(DesignRow.id == second.id).values(analysis=noted)
+        )
+        connection.execute(
+            update(DesignRow).where(DesignRow.id == third.id).values(analysis={"stale": True})
+        )
+        connection.execute(
+            update(DesignRow).where(DesignRow.id == broken).values(document=broken_document())
+        )
+    rejected: list[tuple[str, ManipcatError]] = []
+    with LocalExecutor(2) as pool:
+        kept = repo.rekey(
+            on_error=lambda i, exc: rejected.append((i, exc)), reanalyse=False, executor=pool
+        )
+        assert kept == 2  # the key repaired, the unreadable analysis made again
+        assert repo.store.get(first.id).topology_key == first.topology_key
+        assert repo.store.get(second.id).analysis == noted  # kept
+        assert repo.store.get(third.id).analysis == third.analysis
+        assert repo.rekey(on_error=lambda i, exc: None, executor=pool) == 1
+    assert repo.store.get(second.id).analysis == second.analysis
+    assert [i for i, _ in rejected] == [broken]
+    error = rejected[0][1]
+    assert isinstance(error, DesignError)
+    assert error.problems
+    assert error.source == broken
 
 
 def test_seed_loads_the_whole_folder_once(repo: Catalogue) -> None:

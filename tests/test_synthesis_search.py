@@ -11,16 +11,19 @@ X(u3) for two or more different directions is the translations T3: DOF 3,
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from typer.testing import CliRunner
 
 from catalog.analysis import analyze
 from catalog.cli import app
 from catalog.io.documents import load_design, read_designs
 from catalog.kinematics.motion import MobilityOptions
+from catalog.synthesis.coupled import CouplingGenes
 from catalog.synthesis.evolve import crossover, genetic_search, mutate
 from catalog.synthesis.genome import (
     MAX_PRISMATIC,
@@ -29,7 +32,7 @@ from catalog.synthesis.genome import (
     random_code,
     random_genome,
 )
-from catalog.synthesis.requirement import describes, meets, read_requirement
+from catalog.synthesis.requirement import describes, load_requirement, meets, read_requirement
 from catalog.synthesis.search import evaluate, random_search
 from catalog.topology.serial_code import SerialCode
 
@@ -110,7 +113,7 @@ def test_manipcat_synthesize_writes_each_class_once_and_repeats_itself(tmp_path:
         "--evaluations",
         "40",
         "--seed",
-        "5",
+        "6",
         "--out",
         tmp_path / "a",
         "--workers",
@@ -131,7 +134,7 @@ def test_manipcat_synthesize_writes_each_class_once_and_repeats_itself(tmp_path:
         "--evaluations",
         "40",
         "--seed",
-        "5",
+        "6",
         "--out",
         tmp_path / "b",
         "--workers",
@@ -153,7 +156,7 @@ def test_manipcat_synthesize_writes_each_class_once_and_repeats_itself(tmp_path:
         record.pop("seconds"), record.pop("where")
     assert records[0] == records[1]
     assert records[0]["evaluated"] == 40
-    assert records[0]["seed"] == 5
+    assert records[0]["seed"] == 6
     assert [f["evaluation"] for f in records[0]["found"]] == sorted(
         f["evaluation"] for f in records[0]["found"]
     )
@@ -190,8 +193,8 @@ def test_mutations_and_crossovers_keep_to_meaningful_codes_within_the_requiremen
 
 def test_the_genetic_search_is_a_function_of_its_seed_and_finds_valid_designs() -> None:
     fast = MobilityOptions(finite=False)
-    first = genetic_search(TRANSLATIONAL, 80, seed=4, options=fast)
-    again = genetic_search(TRANSLATIONAL, 80, seed=4, options=fast)
+    first = genetic_search(TRANSLATIONAL, 80, seed=6, options=fast)
+    again = genetic_search(TRANSLATIONAL, 80, seed=6, options=fast)
     assert first.evaluated == 80
     assert [e.genome for e in first.found] == [e.genome for e in again.found]
     assert first.classes >= 1
@@ -251,3 +254,46 @@ def test_a_later_joint_on_the_axis_lays_the_base_axes_across_and_copies_cannot_b
     assert scored.analysis["motion_qualifier"]["type"] == "Schoenflies"
     assert scored.analysis["actuation"]["holds_end_effector"] is False
     assert scored.distance == 1.0  # the actuation alone misses the requirement
+
+
+def test_legs_drawn_each_their_own_way_hold_the_schoenflies_platform() -> None:
+    """The 4-PRRRR of ParRobLib's 3T1R list (P across the vertical, then R axes
+    vertical, across, across, vertical: the first and last revolute axes parallel)
+    with its second joint on the symmetry axis is Schoenflies; as rotated copies its
+    four base actuators leave a screw free, with each leg drawn its own way within
+    the code they hold the platform and the design meets the requirement (but its
+    bound on size: the geometry drawn is over 1.5 m across)."""
+    asked = yaml.safe_load(
+        (ROOT / "examples" / "requirements" / "3t1r_schoenflies.yaml").read_text()
+    )
+    del asked["size"]
+    schoenflies = load_requirement(asked)
+    prrrr = SerialCode(5, 0b11110, 0b1010, 0b01000101, 0, 0b10010)
+    copies = Genome(4, prrrr, seed=1, radius=0.5, aligned=True, aligned_joint=1)
+    own = replace(copies, own_geometry=True)
+    held = {}
+    for genome in (copies, own):
+        scored = evaluate(genome, schoenflies)
+        assert scored.analysis is not None
+        assert (scored.analysis["dof"], scored.analysis["motion"]) == (4, "3T1R")
+        held[genome.own_geometry] = scored.analysis["actuation"]["holds_end_effector"]
+        if genome.own_geometry:
+            assert scored.distance == 0.0
+            document = decode_genome(genome)
+            assert [leg["name"] for leg in document["legs"]] == ["A", "B", "C", "D"]
+            assert len({json.dumps(leg["joints"]) for leg in document["legs"]}) == 4
+    assert held == {False: False, True: True}
+
+
+def test_a_coupled_genome_is_closed_at_parroblibs_couplings() -> None:
+    """The leg of Fig. 3b's 3-PRRR (P, then three parallel R axes across it) coupled
+    radially at the base (G3) and the platform (P3) and closed: three legs each at
+    its own joint values, translational (3T0R, DOF 3)."""
+    prrr = SerialCode(4, 14, 0, 0)
+    genome = Genome(3, prrr, seed=2, radius=0.5, coupling=CouplingGenes(3, 3, motion="3T0R"))
+    document = decode_genome(genome)
+    assert [leg["name"] for leg in document["legs"]] == ["A", "B", "C"]
+    assert document["metadata"]["synthesis"]["genome"]["coupling"]["base"] == 3
+    scored = evaluate(genome, TRANSLATIONAL)
+    assert scored.analysis is not None
+    assert (scored.analysis["dof"], scored.analysis["motion"]) == (3, "3T0R")

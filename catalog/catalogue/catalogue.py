@@ -11,7 +11,7 @@ from catalog.catalogue.entry import (
     Preparer,
     analysed,
     keyed_entry,
-    make_entry,
+    rekeyed_row,
     row_values,
 )
 from catalog.catalogue.imports import (
@@ -28,6 +28,7 @@ from catalog.isomorphism import Mapping_
 from catalog.kinematics.motion import MobilityOptions
 from catalog.limits import DEFAULT_LIMITS, Limits
 from catalog.model import Design
+from catalog.parallel import Executor, LocalExecutor
 from catalog.settings import Settings
 from catalog.store.repository import DERIVED, Candidate, Dedup, Repository
 
@@ -203,34 +204,42 @@ class Catalogue:
         options: MobilityOptions | None = None,
         limits: Limits | None = None,
         on_error: Callable[[str, ManipcatError], None] | None = None,
+        reanalyse: bool = True,
+        executor: Executor | None = None,
     ) -> int:
         """Recompute every row's canonical JSON, content hash, keys, forms, analysis
         and classification from its document (after a library upgrade); returns
-        the number of rows that changed.
+        the number of rows that changed. ``reanalyse=False`` keeps each row's
+        stored analysis (a change of the keys alone); the classes are derived
+        from it again.
 
-        Batches are committed one by one (re-running is harmless). A document the
-        library now rejects is passed to ``on_error(id, error)`` and left as it is;
-        without ``on_error`` the error is raised. ``progress(done, total)`` is
-        called after each batch.
+        Each page of rows is worked out by ``executor`` (this process when none:
+        :mod:`catalog.parallel`; the machine's process pool or a Dask cluster),
+        and committed one by one (re-running is harmless). A document the library
+        now rejects is passed to ``on_error(id, error)`` and left as it is; without
+        ``on_error`` the error is raised. ``progress(done, total)`` is called after
+        each page.
         """
         store = self.store
         store.writable()
         opts = options or self.options
         lim = limits or self.limits
+        work = executor or LocalExecutor(1)
         total = store.count()
         changed = done = 0
         for rows in store.pages_by_id(self.batch_size):
+            tasks = [
+                (row["id"], row["document"], opts, lim, None if reanalyse else row["analysis"])
+                for row in rows
+            ]
             updates = []
-            for row in rows:
-                ident = row["id"]
-                try:
-                    entry = make_entry(row["document"], source=ident, options=opts, limits=lim)
-                except ManipcatError as exc:
+            for row, (ident, fresh, error) in zip(rows, work.map(rekeyed_row, tasks), strict=True):
+                if error is not None:
                     if on_error is None:
-                        raise
-                    on_error(ident, exc)
+                        raise error
+                    on_error(ident, error)
                     continue
-                fresh = row_values(entry)
+                assert fresh is not None
                 differing = {k: fresh[k] for k in DERIVED if row[k] != fresh[k]}
                 if differing:
                     updates.append((ident, differing))

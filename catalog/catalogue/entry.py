@@ -173,20 +173,22 @@ def keyed_entry(
     )
 
 
-def analysed(entry: Entry, options: MobilityOptions) -> Entry:
-    """The entry with its analysis, classes and figures."""
-    analysis, analysis_text = _json_and_text(
-        analyze(entry.design(), options), "analysis", entry.source
-    )
+def analysed(
+    entry: Entry, options: MobilityOptions, analysis: Mapping[str, Any] | None = None
+) -> Entry:
+    """The entry with its analysis (the numeric core's, or ``analysis`` when given:
+    one stored before), classes and figures."""
+    found: Any = analyze(entry.design(), options) if analysis is None else analysis
+    found, analysis_text = _json_and_text(found, "analysis", entry.source)
     classification, classes_text = _json_and_text(
-        dict(classes_of(analysis)), "classification", entry.source
+        dict(classes_of(found)), "classification", entry.source
     )
     texts = {**entry.texts_, "analysis": analysis_text, "classification": classes_text}
     return replace(
         entry,
-        analysis=analysis,
+        analysis=found,
         classification=classification,
-        figures=Figures.of(analysis),
+        figures=Figures.of(found),
         texts_=texts,
     )
 
@@ -200,6 +202,29 @@ def make_entry(
 ) -> Entry:
     """Validate, key and analyse a document: every value of its catalogue row."""
     return analysed(keyed_entry(document, source=source, limits=limits), options)
+
+
+RekeyTask = tuple[str, Mapping[str, Any], MobilityOptions, Limits, Mapping[str, Any] | None]
+
+
+def rekeyed_row(task: RekeyTask) -> tuple[str, dict[str, Any] | None, ManipcatError | None]:
+    """A stored design's row made again from its document: ``(id, document, options,
+    limits, analysis)`` gives ``(id, row values, None)``, or ``(id, None, error)``
+    when the library now rejects the document. With ``analysis`` (the stored one)
+    the design is keyed again but not analysed again, unless that analysis cannot
+    be read any more (then it is made again). A module-level function of plain
+    data, so that an executor's workers run it."""
+    ident, document, options, limits, analysis = task
+    try:
+        entry = keyed_entry(document, source=ident, limits=limits)
+        if analysis is not None:
+            try:
+                return ident, row_values(analysed(entry, options, analysis)), None
+            except (KeyError, TypeError, ValueError):  # an analysis of another shape
+                pass
+        return ident, row_values(analysed(entry, options)), None
+    except ManipcatError as exc:
+        return ident, None, exc
 
 
 def where(source: str | None, position: Position) -> str:

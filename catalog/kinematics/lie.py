@@ -246,3 +246,19 @@ def invert(T: ArrayLike) -> FloatArray:
     out[..., :3, 3] = -np.einsum("...ij,...j->...i", Rt, p)
     out[..., 3, 3] = 1.0
     return out
+
+
+def rotation_onto(a: ArrayLike, b: ArrayLike) -> FloatArray:
+    """The rotation ``(3, 3)`` that turns the direction ``a`` ``(3,)`` onto the unit
+    vector ``b`` ``(3,)`` about their common normal (a half turn about x when they
+    are opposite; the identity when they agree)."""
+    u = np.asarray(a, dtype=np.float64)
+    v = np.asarray(b, dtype=np.float64)
+    u = u / np.linalg.norm(u)
+    axis = cross(u, v)
+    s, c = float(np.linalg.norm(axis)), float(u @ v)
+    if s < 1e-12:
+        return _EYE3.copy() if c > 0 else np.diag([1.0, -1.0, -1.0])
+    k = skew(axis / s)
+    out: FloatArray = _EYE3 + s * k + (1.0 - c) * (k @ k)
+    return out

@@ -320,8 +320,10 @@ def _decode_cursor(cursor: str) -> tuple[datetime, str]:
 
 class DesignFilters(TypedDict, total=False):
     """The filters of :meth:`Repository.list` and :meth:`Repository.count`: each one
-    given (not None) must match; ``text`` is a substring of name or references."""
+    given (not None) must match; ``text`` is a substring of name or references;
+    ``ids`` the designs' ids (an empty sequence matches nothing)."""
 
+    ids: Sequence[str] | None
     architecture: str | None
     legs: int | None
     notation: str | None
@@ -625,6 +627,9 @@ class Repository:
         text = filters.get("text")
         if text:
             conditions.append(DesignRow.search_text.contains(text.lower(), autoescape=True))
+        ids = filters.get("ids")
+        if ids is not None:
+            conditions.append(DesignRow.id.in_(list(ids)))
         return conditions
 
     def _page_conditions(

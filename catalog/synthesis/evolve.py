@@ -39,6 +39,7 @@ from catalog.synthesis.genome import (
     aligned_joint,
     allowed_types,
     concurrent_pairs,
+    random_coupling,
     random_genome,
 )
 from catalog.synthesis.requirement import Requirement
@@ -124,6 +125,7 @@ def mutate(
         revolute, pairs, concurrent, parallel = _parts(genome.code)
         seed, radius, actuated = genome.seed, genome.radius, genome.actuated
         aligned, joint = genome.aligned, genome.aligned_joint
+        coupling, own = genome.coupling, genome.own_geometry
         changed = False
         if rng.random() < rate and len(types) > 1:
             k = int(rng.integers(0, len(revolute)))
@@ -153,6 +155,20 @@ def mutate(
             aligned, changed = not aligned, True
         if rng.random() < rate:  # another joint turned onto the axis
             joint, changed = aligned_joint(rng, len(revolute)), True
+        if rng.random() < rate:  # each leg drawn its own way, or copies of one
+            own, changed = not own, True
+        if rng.random() < rate:  # coupled by ParRobLib's methods or not, or coupled anew
+            coupling = (
+                random_coupling(rng, requirement)
+                if coupling is None or rng.random() < 0.5
+                else None
+            )
+            changed = True
+        if coupling is not None and rng.random() < rate:  # one coupling gene drawn again
+            drawn = random_coupling(rng, requirement)
+            gene = ("base", "platform", "turn")[int(rng.integers(0, 3))]
+            coupling = replace(coupling, **{gene: getattr(drawn, gene)})
+            changed = True
         if rng.random() < rate:  # a concurrent set made, changed or undone
             concurrent = {k for k in range(len(revolute)) if revolute[k] and rng.random() < 0.6}
             changed = True
@@ -170,6 +186,8 @@ def mutate(
                 aligned=aligned,
                 aligned_joint=min(joint, code.n - 1),
                 centred=bool(code.x3),
+                coupling=coupling,
+                own_geometry=own,
             )
 
 

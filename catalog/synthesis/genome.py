@@ -17,13 +17,21 @@ writes the design document.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from catalog.geometry import concurrency_point
-from catalog.kinematics.lie import skew
+from catalog.kinematics.lie import rotation_onto
+from catalog.synthesis.coupled import (
+    BASE_METHODS,
+    PLATFORM_METHODS,
+    POSE_COORDINATES,
+    CouplingGenes,
+    coupled_document,
+)
 from catalog.synthesis.requirement import Requirement
 from catalog.topology.serial_code import SerialCode, decode, pair_options
 
@@ -33,6 +41,7 @@ __all__ = [
     "allowed_types",
     "decode_genome",
     "random_code",
+    "random_coupling",
     "random_genome",
 ]
 
@@ -57,7 +66,15 @@ class Genome:
     legs that generate a Schoenflies group about it give a Schoenflies platform,
     and with a later joint aligned the joints before it may lie across the axis,
     each leg's own way, so that actuators at the base on them differ);
-    ``centred`` moves
+    ``coupling`` (when given) couples the legs to the base and the platform by
+    ParRobLib's methods instead (:mod:`catalog.synthesis.coupled`): each leg on its
+    base frame, the loops closed with every leg its own joint values, so that the
+    legs are no longer copies at one configuration. ``own_geometry`` draws each
+    leg with its own seed (``seed``, ``seed + 1``, ...) within the one code, so that
+    the legs share their topology and characteristic constraints but not their
+    lengths: a design of rotated copies is special (four copies of a Schoenflies
+    leg actuated alike cannot hold the platform's screw about the vertical), one
+    of legs drawn each its own way is not. ``centred`` moves
     the centre of the leg's concurrent set (x3 of the code) onto the symmetry axis,
     in place of the offset (every leg's set then meets at one point: spherical
     legs give a spherical platform).
@@ -71,6 +88,8 @@ class Genome:
     aligned: bool = False
     centred: bool = False
     aligned_joint: int = 0
+    coupling: CouplingGenes | None = None
+    own_geometry: bool = False
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -82,15 +101,64 @@ class Genome:
             "aligned": self.aligned,
             "aligned_joint": self.aligned_joint,
             "centred": self.centred,
+            "coupling": None if self.coupling is None else self.coupling.as_dict(),
+            "own_geometry": self.own_geometry,
         }
 
 
 def decode_genome(genome: Genome, name: str | None = None) -> dict[str, Any]:
     """The design document of ``genome`` (``legs:`` form, legs repeated about z).
 
-    Raises :class:`~catalog.errors.CodeError` for a code that cannot be realised.
+    Raises :class:`~catalog.errors.CodeError` for a code that cannot be realised
+    (or, coupled, legs that do not close).
     """
-    leg = decode(genome.code, seed=genome.seed, verify=True)
+    if genome.coupling is not None:
+        document = coupled_document(
+            genome.code, genome.seed, genome.coupling, genome.legs, genome.actuated, name
+        )
+        document["metadata"] = {"synthesis": {"genome": genome.as_dict()}}
+        return document
+    code = genome.code
+    label = f"({code.n}, {code.x0}, {code.x1}, {code.x2}, {code.x3}, {code.x4})"
+    legs: list[dict[str, Any]]
+    if genome.own_geometry:
+        legs = [
+            {"name": _LEG_NAMES[k], "joints": _leg_joints(genome, genome.seed + k, k)}
+            for k in range(genome.legs)
+        ]
+        drawn = f"each leg drawn with its own seed from {genome.seed}"
+    else:
+        legs = [
+            {
+                "name": "A",
+                "repeat": {"count": genome.legs, "axis": [0, 0, 1], "point": [0, 0, 0]},
+                "joints": _leg_joints(genome, genome.seed, 0),
+            }
+        ]
+        drawn = f"geometry drawn with seed {genome.seed}"
+    return {
+        "format": "manipcat/1",
+        "name": name or f"{genome.legs}-{code.types()} {label} seed {genome.seed}",
+        "description": (
+            f"{genome.legs} identical legs of serial code {label} ({code.types()}), "
+            f"{drawn}, {genome.radius:g} m off the axis"
+        ),
+        "base": "base",
+        "end_effector": "platform",
+        "end_effector_point": [0.0, 0.0, 0.0],
+        "legs": legs,
+        "metadata": {"synthesis": {"genome": genome.as_dict()}},
+    }
+
+
+_LEG_NAMES = "ABCDEFGHIJKLMNOPQRSTUVWXYZ"
+
+
+def _leg_joints(genome: Genome, seed: int, k: int) -> list[dict[str, Any]]:
+    """The joints of leg ``k`` (0-based) of ``genome``: the leg's geometry drawn with
+    ``seed`` within the code, turned onto the axis or centred as the genome says,
+    off the axis by the radius, then turned by ``k`` parts of a full turn about z."""
+    leg = decode(genome.code, seed=seed, verify=True)
     directions = np.array([j.axis.direction for j in leg.joints if j.axis is not None])
     points = np.array(
         [
@@ -99,7 +167,7 @@ def decode_genome(genome: Genome, name: str | None = None) -> dict[str, Any]:
         ]
     )
     if genome.aligned:
-        turn = _turning(directions[genome.aligned_joint], np.array([0.0, 0.0, 1.0]))
+        turn = rotation_onto(directions[genome.aligned_joint], np.array([0.0, 0.0, 1.0]))
         directions, points = directions @ turn.T, points @ turn.T
     concurrent = [i - 1 for i in genome.code.concurrent()]
     if genome.centred and len(concurrent) >= 2:
@@ -109,50 +177,23 @@ def decode_genome(genome: Genome, name: str | None = None) -> dict[str, Any]:
         points = points - centre
     else:
         points = points + np.array([genome.radius, 0.0, 0.0])
+    if k:
+        angle = 2.0 * math.pi * k / genome.legs
+        c, s = math.cos(angle), math.sin(angle)
+        about_z = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        directions, points = directions @ about_z.T, points @ about_z.T
     joints = []
-    for k, joint in enumerate(leg.joints):
+    for i, joint in enumerate(leg.joints):
         entry: dict[str, Any] = {
             "type": str(joint.type),
-            "axis": {"direction": [round(float(c), 12) + 0.0 for c in directions[k]]},
+            "axis": {"direction": [round(float(c), 12) + 0.0 for c in directions[i]]},
         }
         if joint.type == "R":
-            entry["axis"]["point"] = [round(float(c), 12) + 0.0 for c in points[k]]
-        if k == genome.actuated:
+            entry["axis"]["point"] = [round(float(c), 12) + 0.0 for c in points[i]]
+        if i == genome.actuated:
             entry["actuated"] = True
         joints.append(entry)
-    code = genome.code
-    label = f"({code.n}, {code.x0}, {code.x1}, {code.x2}, {code.x3}, {code.x4})"
-    return {
-        "format": "manipcat/1",
-        "name": name or f"{genome.legs}-{code.types()} {label} seed {genome.seed}",
-        "description": (
-            f"{genome.legs} identical legs of serial code {label} ({code.types()}), "
-            f"geometry drawn with seed {genome.seed}, {genome.radius:g} m off the axis"
-        ),
-        "base": "base",
-        "end_effector": "platform",
-        "end_effector_point": [0.0, 0.0, 0.0],
-        "legs": [
-            {
-                "name": "A",
-                "repeat": {"count": genome.legs, "axis": [0, 0, 1], "point": [0, 0, 0]},
-                "joints": joints,
-            }
-        ],
-        "metadata": {"synthesis": {"genome": genome.as_dict()}},
-    }
-
-
-def _turning(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The rotation ``(3, 3)`` that turns the unit vector ``a`` onto ``b`` about
-    their common normal (a half turn about x when they are opposite)."""
-    a = a / np.linalg.norm(a)
-    axis = np.cross(a, b)
-    s, c = float(np.linalg.norm(axis)), float(a @ b)
-    if s < 1e-12:
-        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
-    k = skew(axis / s)
-    return np.eye(3) + s * k + (1.0 - c) * (k @ k)
+    return joints
 
 
 def random_code(
@@ -234,6 +275,8 @@ def random_genome(rng: np.random.Generator, requirement: Requirement) -> Genome:
     radius = float(rng.uniform(*RADIUS))
     actuated = 0 if base else int(rng.integers(0, joints))
     aligned = bool(rng.random() < ALIGN_CHANCE)
+    coupling = random_coupling(rng, requirement) if rng.random() < COUPLED_CHANCE else None
+    own = bool(rng.random() < OWN_GEOMETRY_CHANCE)
     return Genome(
         legs=legs,
         code=code,
@@ -243,6 +286,31 @@ def random_genome(rng: np.random.Generator, requirement: Requirement) -> Genome:
         aligned=aligned,
         centred=bool(code.x3),
         aligned_joint=aligned_joint(rng, joints) if aligned else 0,
+        coupling=coupling,
+        own_geometry=own,
+    )
+
+
+#: the chance that a drawn genome draws each leg its own way (``own_geometry``)
+OWN_GEOMETRY_CHANCE = 0.5
+#: the chance that a drawn genome couples its legs by ParRobLib's methods
+COUPLED_CHANCE = 0.5
+#: the rotations of a leg about its first axis on its base frame a coupling draws
+#: (None: the drawing's; 0 and pi/2 the tangential and radial second axes on G1)
+TURNS: tuple[float | None, ...] = (None, 0.0, math.pi / 2)
+
+
+def random_coupling(rng: np.random.Generator, requirement: Requirement) -> CouplingGenes:
+    """Coupling genes: a base method G1-G4 and a platform method, a turn of the leg
+    about its first axis, the closure moving the pose coordinates of the
+    requirement's motion (all six when the core's table has no entry for it); the
+    sizes are ParRobLib's defaults."""
+    bases, platforms = sorted(BASE_METHODS), sorted(PLATFORM_METHODS)
+    return CouplingGenes(
+        base=bases[int(rng.integers(0, len(bases)))],
+        platform=platforms[int(rng.integers(0, len(platforms)))],
+        motion=requirement.motion if requirement.motion in POSE_COORDINATES else "3T3R",
+        turn=TURNS[int(rng.integers(0, len(TURNS)))],
     )
 
 

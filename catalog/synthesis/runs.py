@@ -34,6 +34,7 @@ __all__ = [
     "RunSpec",
     "found_document",
     "provenance",
+    "run_figures",
     "run_id",
     "run_record",
     "store_found",
@@ -147,6 +148,23 @@ def provenance(document: dict[str, Any], position: str | None) -> dict[str, Any]
     }
 
 
+def run_figures(spec: RunSpec, result: SearchResult, run: str, where: str) -> dict[str, Any]:
+    """The figures of a run, finished or not: the spec, where it runs, ``evaluated``,
+    ``valid``, ``classes``, ``best_distance``, ``seconds`` and the ``convergence``
+    (``[evaluated, best distance, classes]`` after each batch)."""
+    return {
+        "run": run,
+        **spec.as_dict(),
+        "where": where,
+        "evaluated": result.evaluated,
+        "valid": result.valid,
+        "classes": result.classes,
+        "best_distance": result.best_distance,
+        "seconds": round(result.seconds, 3),
+        "convergence": [list(point) for point in result.convergence],
+    }
+
+
 def run_record(
     spec: RunSpec,
     result: SearchResult,
@@ -155,11 +173,10 @@ def run_record(
     where: str = "local",
     stored: list[tuple[str, bool]] | None = None,
 ) -> dict[str, Any]:
-    """The JSON-ready record of a run: the spec, the figures (``evaluated``,
-    ``valid``, ``classes``, ``best_distance``, ``seconds``), the ``convergence``
-    (``[evaluated, best distance, classes]`` after each batch) and each class found
-    (``found``: its name, topology key, generation, evaluation, design document and
-    analysis; with ``stored``, the ``(design id, new)`` of each in the catalogue)."""
+    """The JSON-ready record of a run: its figures (:func:`run_figures`) and each
+    class found (``found``: its name, topology key, generation, evaluation, design
+    document and analysis; with ``stored``, the ``(design id, new)`` of each in the
+    catalogue)."""
     found = []
     for k, evaluation in enumerate(result.found):
         document = found_document(spec, evaluation, run)
@@ -176,18 +193,7 @@ def run_record(
         if stored is not None and k < len(stored):
             entry["design_id"], entry["new"] = stored[k]
         found.append(entry)
-    return {
-        "run": run,
-        **spec.as_dict(),
-        "where": where,
-        "evaluated": result.evaluated,
-        "valid": result.valid,
-        "classes": result.classes,
-        "best_distance": result.best_distance,
-        "seconds": round(result.seconds, 3),
-        "convergence": [list(point) for point in result.convergence],
-        "found": found,
-    }
+    return {**run_figures(spec, result, run, where), "found": found}
 
 
 def store_found(

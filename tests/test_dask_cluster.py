@@ -1,4 +1,5 @@
-"""A synthesis evaluated on a Dask cluster finds what the local run finds.
+"""Work on a Dask cluster gives what the local work gives: a synthesis finds the
+same set, a rekey repairs the same rows.
 
 The cluster is a ``distributed.LocalCluster`` started in this process (two
 workers of one thread, on TCP so that the CLI can reach its scheduler by
@@ -14,11 +15,14 @@ from typing import Any
 
 import distributed
 import pytest
+from sqlalchemy import update
 from typer.testing import CliRunner
 
 from catalog.cli import app
 from catalog.kinematics.motion import MobilityOptions
 from catalog.parallel import DaskExecutor, LocalExecutor, SchedulerError
+from catalog.store import Repository, make_engine
+from catalog.store.models import DesignRow
 from catalog.synthesis import read_requirement
 from catalog.synthesis.runs import RunSpec, synthesize
 
@@ -69,7 +73,7 @@ def test_the_cli_evaluates_on_a_scheduler_given_by_address(cluster: Any, tmp_pat
         ("local", ["--workers", "1"]),
         ("dask", ["--scheduler", cluster.scheduler_address]),
     ):
-        args = ["synthesize", str(requirement), "--evaluations", "40", "--seed", "5"]
+        args = ["synthesize", str(requirement), "--evaluations", "40", "--seed", "6"]
         args += ["--out", str(tmp_path / folder), "--json", *extra]
         result = CliRunner().invoke(app, args, env=env)
         assert result.exit_code == 0, result.output
@@ -86,3 +90,27 @@ def test_a_scheduler_that_does_not_answer_is_named() -> None:
         DaskExecutor.connect("tcp://127.0.0.1:9", timeout=1.0)
     assert raised.value.problems[0].field == "scheduler"
     assert raised.value.kind == "scheduler-unavailable"
+
+
+def test_a_rekey_on_the_cluster_repairs_what_a_local_rekey_repairs(
+    cluster: Any, tmp_path: Path
+) -> None:
+    url = f"sqlite:///{tmp_path / 'catalogue.db'}"
+    runner = CliRunner()
+    assert runner.invoke(app, ["seed", "--database-url", url, "--json"]).exit_code == 0
+    engine = make_engine(url)
+    try:
+        rows = Repository(engine).list(limit=2)[0]
+        with engine.begin() as connection:
+            for row in rows:
+                connection.execute(
+                    update(DesignRow).where(DesignRow.id == row.id).values(topology_key="stale")
+                )
+        args = ["db", "rekey", "--scheduler", cluster.scheduler_address, "--database-url", url]
+        result = runner.invoke(app, [*args, "--json"])
+        assert result.exit_code == 0, result.output
+        assert json.loads(result.output.splitlines()[-1]) == {"rekeyed": 2}
+        for row in rows:
+            assert Repository(engine).get(row.id).topology_key == row.topology_key
+    finally:
+        engine.dispose()
