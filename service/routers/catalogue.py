@@ -81,6 +81,20 @@ def health(request: Request, repo: Repo, cfg: Config) -> dict[str, Any]:
     }
 
 
+#: the media types of the page's static files (service/web/), by suffix
+WEB_TYPES = {".js": "text/javascript; charset=utf-8", ".css": "text/css; charset=utf-8"}
+
+
+@router.get("/web/{name}", include_in_schema=False)
+def web_file(name: str) -> Response:
+    """A script or style sheet of the page (``service/web/NAME``); 404 for any other
+    name (no folders, no other suffixes)."""
+    path = WEB / name
+    if "/" in name or name.startswith(".") or path.suffix not in WEB_TYPES or not path.is_file():
+        return Response("not found", status_code=404, media_type="text/plain")
+    return FileResponse(path, media_type=WEB_TYPES[path.suffix])
+
+
 @router.get("/", include_in_schema=False)
 def page() -> Response:
     index = WEB / "index.html"
