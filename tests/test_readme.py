@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 PG_IN_README = "postgresql://postgres@127.0.0.1/manipcat"
 #: the files the tour writes in the working directory, written to the test's folder
-OUTPUTS = ("report.md", "ur5.urdf")
+OUTPUTS = ("report.md", "ur5.urdf", "sphere-designs")
 
 
 def sessions() -> list[list[tuple[str, list[str]]]]:
