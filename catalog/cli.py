@@ -472,6 +472,14 @@ def enumerate_chains_command(
             "16 links about 3 and 12 minutes (--budget 1200).",
         ),
     ] = ENUMERATION_BUDGET,
+    workers: Annotated[
+        int | None,
+        typer.Option(min=1, help="With --count: local processes counting the link assortments."),
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(help="With --count: a Dask scheduler's address to count on its cluster."),
+    ] = None,
     as_json: JsonFlag = False,
 ) -> None:
     """Planar simple-jointed kinematic chains without rigid sub-chains, one per class.
@@ -487,8 +495,14 @@ def enumerate_chains_command(
 
     try:
         try:
-            if count:
+            if count and (workers is not None or scheduler is not None):
+                from catalog.parallel import open_executor
+
+                with open_executor(scheduler, workers) as executor:
+                    total = count_chains(links, dof, time_budget=budget, executor=executor)
+            elif count:
                 total = count_chains(links, dof, time_budget=budget)
+            if count:
                 if as_json:
                     _emit({"links": links, "dof": dof, "count": total})
                 else:

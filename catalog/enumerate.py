@@ -124,6 +124,7 @@ size, 5 to 10 MB above that of the imports.
 from __future__ import annotations
 
 import itertools
+import time
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -140,6 +141,7 @@ from catalog.errors import (
     check_deadline,
     deadline_after,
 )
+from catalog.parallel import Executor
 
 #: the largest number of links :func:`enumerate_chains` accepts. 16 links with
 #: ``dof = 1`` are a background job: 19 819 281 chains, about 2.6 minutes to count,
@@ -660,16 +662,23 @@ def _blocks(
     """The distributions of every skeleton of the family, block by block (the cycle,
     the chain without a skeleton, is not among them)."""
     for degrees in _assortments(links, dof):
-        if not degrees:
-            continue
-        binaries = links - len(degrees)
-        # the ears' binary links beyond two each: at most F - 1 (F for a single vertex)
-        excess_cap = dof - 1 if len(degrees) > 1 else dof
-        for skeleton in _skeletons(degrees, binaries, excess_cap, clock):
-            clock.check()
-            options = _position_options(skeleton, binaries, excess_cap)
-            for codes in _distributions(skeleton, options, binaries, excess_cap, clock):
-                yield skeleton, options, codes
+        if degrees:
+            yield from _assortment_blocks(links, dof, degrees, clock)
+
+
+def _assortment_blocks(
+    links: int, dof: int, degrees: tuple[int, ...], clock: _Clock
+) -> Iterator[tuple[_Skeleton, list[_Options], IntArray]]:
+    """The distributions of the skeletons of one assortment ``degrees`` (the
+    degrees of the links of degree 3 or more)."""
+    binaries = links - len(degrees)
+    # the ears' binary links beyond two each: at most F - 1 (F for a single vertex)
+    excess_cap = dof - 1 if len(degrees) > 1 else dof
+    for skeleton in _skeletons(degrees, binaries, excess_cap, clock):
+        clock.check()
+        options = _position_options(skeleton, binaries, excess_cap)
+        for codes in _distributions(skeleton, options, binaries, excess_cap, clock):
+            yield skeleton, options, codes
 
 
 def _has_cycle(links: int, dof: int) -> bool:
@@ -753,13 +762,36 @@ def _graph(links: int, edges: Edges) -> nx.Graph:
     return g
 
 
-def count_chains(links: int, dof: int = 1, time_budget: float | None = None) -> int:
+def count_chains(
+    links: int,
+    dof: int = 1,
+    time_budget: float | None = None,
+    *,
+    executor: Executor | None = None,
+) -> int:
     """The number of isomorphism classes of chains (see :func:`enumerate_chains`),
-    counted without building them: the distributions are counted block by block."""
+    counted without building them: the distributions are counted block by block.
+
+    With ``executor`` (:mod:`catalog.parallel`: the machine's process pool or a Dask
+    cluster) each link assortment is counted by a worker of its own, within what
+    is left of ``time_budget`` when it is handed out."""
     clock = _start(links, dof, time_budget)
     if clock is None:
         return 0
     total = 1 if _has_cycle(links, dof) else 0
-    for _, _, codes in _blocks(links, dof, clock):
-        total += len(codes)
-    return total
+    if executor is None:
+        for _, _, codes in _blocks(links, dof, clock):
+            total += len(codes)
+        return total
+    assortments = [degrees for degrees in _assortments(links, dof) if degrees]
+    deadline = clock.deadline
+    left = None if deadline is None else max(deadline - time.perf_counter(), 0.0)
+    tasks = [(links, dof, degrees, left) for degrees in assortments]
+    return total + sum(executor.map(_count_assortment, tasks))
+
+
+def _count_assortment(task: tuple[int, int, tuple[int, ...], float | None]) -> int:
+    """The chains of one assortment, counted (a worker's task of :func:`count_chains`)."""
+    links, dof, degrees, time_budget = task
+    clock = _Clock(time_budget)
+    return sum(len(codes) for _, _, codes in _assortment_blocks(links, dof, degrees, clock))

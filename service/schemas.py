@@ -367,3 +367,98 @@ class Health(BaseModel):
     designs: int
     read_only: bool
     api_key_required: bool
+
+
+# --- the 3-D scene of a design (catalog.scene) ------------------------------------
+
+Vector = list[float]
+
+
+class SceneAxis(BaseModel):
+    id: str
+    kind: Literal["R", "P", "H"]
+    direction: Vector = Field(description="unit vector")
+    point: Vector = Field(description="a point of the axis, m (where a P is drawn)")
+    located: bool = Field(description="false for a prismatic axis (a direction only)")
+    actuated: bool
+
+
+class SceneJoint(BaseModel):
+    id: str
+    leg: int | None
+    type: str
+    actuated: bool
+    links: list[str]
+    point: Vector
+    centre: Vector | None
+    axes: list[SceneAxis]
+
+
+class SceneLeg(BaseModel):
+    label: str
+    joints: list[str]
+
+
+class SceneLink(BaseModel):
+    id: str
+    leg: int | None
+    role: Literal["base", "ee", "link"]
+    points: list[Vector]
+    closed: bool
+
+
+class SceneRelation(BaseModel):
+    model_config = ConfigDict(extra="allow")
+
+    kind: Literal["pair", "set", "metric"]
+    relation: str
+    elements: list[str]
+    axes: list[str]
+    joints: list[str]
+    declared: bool
+
+
+class SceneFrame(BaseModel):
+    s: float
+    q: Vector
+    axes: list[Vector] = Field(description="per axis [px, py, pz, dx, dy, dz]")
+    points: list[Vector]
+    links: list[list[Vector]]
+
+
+class SceneMode(BaseModel):
+    label: str
+    actuated: bool
+    rates: Vector
+    ee_twist: dict[str, Vector] | None
+    finite: bool
+    start: int
+    frames: list[SceneFrame]
+
+
+class SceneMotion(BaseModel):
+    kind: Literal["sampled"]
+    dof_instantaneous: int
+    steps: int
+    step: float
+    modes: list[SceneMode]
+
+
+class Scene(BaseModel):
+    """A design's joints, axes, links, relations and sampled motion at its initial
+    configuration, in metres (``catalog.scene.design_scene``)."""
+
+    name: str
+    units: Literal["m"]
+    base: str
+    end_effector: str | None
+    ee_point: Vector
+    scale: float
+    axis_half_length: float
+    bounds: dict[str, Vector]
+    joints: list[SceneJoint]
+    axes: list[str]
+    legs: list[SceneLeg]
+    links: list[SceneLink]
+    relations: list[SceneRelation]
+    motion: SceneMotion

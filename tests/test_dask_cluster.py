@@ -1,5 +1,5 @@
 """Work on a Dask cluster gives what the local work gives: a synthesis finds the
-same set, a rekey repairs the same rows.
+same set, a rekey repairs the same rows, a count of chains is the same count.
 
 The cluster is a ``distributed.LocalCluster`` started in this process (two
 workers of one thread, on TCP so that the CLI can reach its scheduler by
@@ -114,3 +114,11 @@ def test_a_rekey_on_the_cluster_repairs_what_a_local_rekey_repairs(
             assert Repository(engine).get(row.id).topology_key == row.topology_key
     finally:
         engine.dispose()
+
+
+def test_chains_counted_on_the_cluster_are_the_published_count(cluster: Any) -> None:
+    """12 links of 1 DOF: 6 856 chains, each link assortment counted on the cluster."""
+    args = ["enumerate", "chains", "-n", "12", "--count", "--json"]
+    result = CliRunner().invoke(app, [*args, "--scheduler", cluster.scheduler_address])
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.output) == {"links": 12, "dof": 1, "count": 6856}

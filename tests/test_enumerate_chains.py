@@ -29,6 +29,7 @@ from catalog.enumerate import (
 )
 from catalog.errors import LimitExceededError, TimeBudgetExceededError
 from catalog.isomorphism import graph_key
+from catalog.parallel import LocalExecutor
 
 # OEIS A233288: 1-DOF chains with 4, 6, 8, 10, 12 links
 PUBLISHED_F1 = {4: 1, 6: 2, 8: 16, 10: 230, 12: 6856}
@@ -538,3 +539,16 @@ def test_cli_stops_a_listing_past_its_budget() -> None:
     *chains, last = [json.loads(line) for line in result.stdout.splitlines()]
     assert last["error"]["kind"] == "time-budget-exceeded"
     assert all(line["links"] == 14 and len(line["edges"]) == 19 for line in chains)
+
+
+def test_counts_on_a_process_pool_are_the_published_ones() -> None:
+    """Each link assortment counted by a worker of its own: 12 links of 1 DOF are
+    6 856 chains, of 3 DOF 2 422 (the published counts above)."""
+    with LocalExecutor(2) as pool:
+        assert count_chains(12, 1, executor=pool) == PUBLISHED_F1[12]
+        assert count_chains(12, 3, executor=pool) == TABLE[(12, 3)]
+    result = CliRunner().invoke(
+        app, ["enumerate", "chains", "-n", "10", "--count", "--workers", "2", "--json"]
+    )
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.output) == {"links": 10, "dof": 1, "count": 230}

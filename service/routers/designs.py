@@ -20,6 +20,7 @@ from catalog.io.urdf import (
     read_urdf,
     urdf_document,
 )
+from catalog.scene import design_scene
 from catalog.store import Repository
 from service import schemas
 from service.bodies import check_media_type, media_type, stream_body
@@ -141,6 +142,20 @@ async def diagram(request: Request, design_id: DesignId, repo: Repo) -> Response
     """The composition diagram (paper Fig. 4-8 style) as SVG."""
     svg = await run_cpu(request, lambda: composition_svg(repo.get(design_id).design()))
     return Response(svg, media_type="image/svg+xml")
+
+
+@router.get(
+    "/designs/{design_id}/scene",
+    response_model=schemas.Scene,
+    responses=schemas.problem_responses(400, 404, 422),
+)
+async def design_scene_route(request: Request, design_id: DesignId, repo: Repo) -> JSONResponse:
+    """The 3-D scene of a design at its initial configuration (metres, base frame):
+    every elementary joint axis, the links, the characteristic relations with the axes
+    they involve, and configurations sampled along each mode of the motion. A design
+    without geometry is refused (422)."""
+    scene = await run_cpu(request, lambda: design_scene(repo.get(design_id).design()))
+    return JSONResponse(scene)
 
 
 def _is_urdf_body(kind: str, first: bytes) -> bool:

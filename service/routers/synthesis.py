@@ -130,7 +130,13 @@ RUN_REPORT_TYPES = {
     "/synthesis/{run_id}/report",
     response_class=Response,
     responses={
-        200: {"content": {t.split(";")[0]: {} for t in RUN_REPORT_TYPES.values()}},
+        200: {
+            "description": "the report in the format asked for",
+            "content": {
+                t.split(";")[0]: {"schema": {"type": "object" if "json" in t else "string"}}
+                for t in RUN_REPORT_TYPES.values()
+            },
+        },
         **schemas.problem_responses(400, 404),
     },
 )

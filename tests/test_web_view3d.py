@@ -1,0 +1,197 @@
+"""The 3-D view of a design in the web page: Debian's Chromium, driven by Playwright,
+against the app served by uvicorn on a seeded SQLite catalogue (as tests/test_web.py)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import httpx
+import pytest
+from playwright.sync_api import Browser, Page, expect, sync_playwright
+from servers import serving
+
+from catalog.settings import Settings
+
+CHROMIUM = Path("/usr/bin/chromium")
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+IMAGES = Path(__file__).resolve().parents[1] / "docs" / "images"
+TIMEOUT_MS = 15_000
+#: elementary axes drawn as lines per joint type (an S joint is drawn as its centre)
+LINES = {"R": 1, "P": 1, "H": 1, "C": 2, "U": 2, "E": 3, "S": 0}
+
+
+@pytest.fixture(scope="module")
+def base_url(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    database = tmp_path_factory.mktemp("web") / "catalog.db"
+    with serving(Settings(database_url=f"sqlite:///{database}", finite_check=False)) as url:
+        yield url
+
+
+@pytest.fixture(scope="module")
+def api(base_url: str) -> Iterator[httpx.Client]:
+    with httpx.Client(base_url=base_url, timeout=60) as client:
+        yield client
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[Browser]:
+    if not CHROMIUM.is_file():
+        pytest.fail(
+            f"{CHROMIUM} is missing: the browser tests need Debian's Chromium "
+            "(apt-get install chromium)",
+            pytrace=False,
+        )
+    expect.set_options(timeout=TIMEOUT_MS)
+    with sync_playwright() as playwright:
+        chromium = playwright.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
+        yield chromium
+        chromium.close()
+
+
+@contextmanager
+def opened(browser: Browser, url: str, width: int = 1280) -> Iterator[Page]:
+    """The page at ``url`` in a fresh browser context; no script error may occur."""
+    context = browser.new_context(viewport={"width": width, "height": 1000})
+    page = context.new_page()
+    page.set_default_timeout(TIMEOUT_MS)
+    errors: list[Exception] = []
+    page.on("pageerror", errors.append)
+    page.goto(url)
+    try:
+        yield page
+    finally:
+        context.close()
+    assert not errors, errors
+
+
+def stored(api: httpx.Client, source_end: str) -> dict[str, Any]:
+    """The stored seed design whose source ends with ``source_end``."""
+    for item in api.get("/designs", params={"limit": 1000}).json()["items"]:
+        record = api.get(f"/designs/{item['id']}").json()
+        if record["source"].endswith(source_end):
+            return record
+    raise AssertionError(source_end)
+
+
+def expected_lines(document: dict[str, Any]) -> int:
+    """Axis lines of a design document, counted from its joints (legs repeated)."""
+    if "legs" in document:
+        return sum(
+            (leg.get("repeat") or {}).get("count", 1) * sum(LINES[j["type"]] for j in leg["joints"])
+            for leg in document["legs"]
+        )
+    return sum(LINES[j["type"]] for j in document["joints"])
+
+
+def line_coordinates(page: Page, axis: str) -> list[float]:
+    coords: list[float] = page.locator(f'g.v3d-axis[data-axis="{axis}"] line').evaluate(
+        "l => ['x1', 'y1', 'x2', 'y2'].map(k => +l.getAttribute(k))"
+    )
+    return coords
+
+
+def test_the_3prrr_in_3d_turns_highlights_and_moves(
+    browser: Browser, base_url: str, api: httpx.Client, tmp_path: Path
+):
+    record = stored(api, "fig3b_3prrr_translational.yaml")
+    assert expected_lines(record["document"]) == 12  # 3 legs of P R R R
+    scene = api.get(f"/designs/{record['id']}/scene").json()
+    with opened(browser, f"{base_url}/#design={record['id']}") as page:
+        svg = page.locator("#detail svg.v3d-svg")
+        expect(svg).to_be_visible()
+        lines = svg.locator("g.v3d-axis line.axis-line")
+        expect(lines).to_have_count(12)
+        assert svg.get_attribute("tabindex") == "0"
+        assert "3-D view of" in (svg.get_attribute("aria-label") or "")
+        # every axis inside the drawing's box
+        box = svg.bounding_box()
+        assert box is not None
+        assert box["width"] <= 1280
+        for rect in lines.evaluate_all("ls => ls.map(l => l.getBoundingClientRect().toJSON())"):
+            assert box["x"] - 1 <= rect["left"]
+            assert rect["right"] <= box["x"] + box["width"] + 1
+            assert box["y"] - 1 <= rect["top"]
+            assert rect["bottom"] <= box["y"] + box["height"] + 1
+        svg.scroll_into_view_if_needed()
+        page.screenshot(path=str(tmp_path / "view3d.png"), full_page=False)
+        svg.screenshot(path=str(tmp_path / "view3d-svg.png"))
+        if IMAGES.is_dir():
+            svg.screenshot(path=str(IMAGES / "view3d.png"))
+
+        # dragging turns the view: the lines move
+        box = svg.bounding_box()
+        assert box is not None
+        before = line_coordinates(page, "A.J2")
+        page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+        page.mouse.down()
+        page.mouse.move(box["x"] + box["width"] / 2 + 80, box["y"] + box["height"] / 2 + 30)
+        page.mouse.up()
+        turned = line_coordinates(page, "A.J2")
+        assert turned != before
+        # keys turn it too, and 0 resets
+        svg.focus()
+        page.keyboard.press("ArrowLeft")
+        assert line_coordinates(page, "A.J2") != turned
+        page.keyboard.press("0")
+        assert line_coordinates(page, "A.J2") == pytest.approx(before, abs=0.01)
+
+        # selecting a relation highlights exactly its axes
+        relation = next(
+            n for n, r in enumerate(scene["relations"]) if r["axes"] == ["A.J1", "B.J1"]
+        )
+        button = page.locator(f'button.v3d-relation[data-relation="{relation}"]')
+        button.click()
+        expect(button).to_have_attribute("aria-pressed", "true")
+        highlighted = svg.locator("g.v3d-axis.hl").evaluate_all("gs => gs.map(g => g.dataset.axis)")
+        assert sorted(highlighted) == ["A.J1", "B.J1"]
+        svg.screenshot(path=str(tmp_path / "view3d-relation.png"))
+        button.click()
+        expect(button).to_have_attribute("aria-pressed", "false")
+        page.mouse.move(0, 0)
+        expect(svg.locator("g.v3d-axis.hl")).to_have_count(0)
+
+        # the animation moves the axes along the motion, and stops
+        start = line_coordinates(page, "A.J3")
+        animate = page.get_by_role("button", name="Animate the motion")
+        animate.click()
+        expect(svg).to_have_attribute("data-animating", "true")
+        page.wait_for_timeout(700)
+        moving = line_coordinates(page, "A.J3")
+        assert moving != start
+        svg.screenshot(path=str(tmp_path / "view3d-moving.png"))
+        animate.click()
+        expect(svg).to_have_attribute("data-animating", "false")
+        stopped = line_coordinates(page, "A.J3")
+        assert stopped == pytest.approx(start, abs=0.01)
+        page.wait_for_timeout(300)
+        assert line_coordinates(page, "A.J3") == stopped
+
+
+def test_the_gough_stewart_draws_its_centres_and_fits_a_narrow_screen(
+    browser: Browser, base_url: str, api: httpx.Client, tmp_path: Path
+):
+    record = stored(api, "gough_stewart_6ups.yaml")
+    expected = expected_lines(record["document"])
+    assert expected == 18  # six legs of U P S: 2 + 1 lines, the S as its centre
+    with opened(browser, f"{base_url}/#design={record['id']}", width=390) as page:
+        svg = page.locator("#detail svg.v3d-svg")
+        expect(svg.locator("line.axis-line")).to_have_count(expected)
+        expect(svg.locator("circle.v3d-centre.v3d-S")).to_have_count(6)
+        expect(svg.locator("rect.v3d-centre.v3d-U")).to_have_count(6)
+        svg.scroll_into_view_if_needed()
+        svg.screenshot(path=str(tmp_path / "view3d-narrow.png"))
+        overflow = page.evaluate(
+            "() => document.documentElement.scrollWidth - document.documentElement.clientWidth"
+        )
+        assert overflow <= 0
