@@ -53,7 +53,7 @@ def _found(result: Any) -> list[tuple[str | None, int, int, dict[str, Any]]]:
 def test_a_run_on_the_cluster_finds_the_same_set_as_the_local_run(
     cluster: Any, method: str
 ) -> None:
-    spec = RunSpec(SPHERICAL, method, seed=3, evaluations=96)  # type: ignore[arg-type]
+    spec = RunSpec(SPHERICAL, method, seed=8, evaluations=96)  # type: ignore[arg-type]
     local = synthesize(spec, options=FAST, executor=LocalExecutor(1))
     with distributed.Client(cluster, set_as_default=False) as client:
         on_cluster = synthesize(spec, options=FAST, executor=DaskExecutor(client))

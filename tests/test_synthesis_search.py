@@ -21,6 +21,7 @@ from typer.testing import CliRunner
 
 from catalog.analysis import analyze
 from catalog.cli import app
+from catalog.errors import CodeError
 from catalog.io.documents import load_design, read_designs
 from catalog.kinematics.motion import MobilityOptions
 from catalog.synthesis.coupled import CouplingGenes
@@ -29,12 +30,13 @@ from catalog.synthesis.genome import (
     MAX_PRISMATIC,
     Genome,
     decode_genome,
+    grouped_code,
     random_code,
     random_genome,
 )
 from catalog.synthesis.requirement import describes, load_requirement, meets, read_requirement
 from catalog.synthesis.search import evaluate, random_search
-from catalog.topology.serial_code import SerialCode
+from catalog.topology.serial_code import SerialCode, decode
 
 ROOT = Path(__file__).resolve().parents[1]
 TRANSLATIONAL = read_requirement(ROOT / "examples" / "requirements" / "3t0r_translational.yaml")
@@ -297,3 +299,41 @@ def test_a_coupled_genome_is_closed_at_parroblibs_couplings() -> None:
     scored = evaluate(genome, TRANSLATIONAL)
     assert scored.analysis is not None
     assert (scored.analysis["dof"], scored.analysis["motion"]) == (3, "3T0R")
+
+
+def test_codes_drawn_by_direction_groups_are_those_of_structure_synthesis() -> None:
+    """Axes drawn in direction groups: every code is meaningful, nearly all can be
+    realised, and the legs of ParRobLib's translational P-R-R-R-R robots (P across,
+    then R axes a, b, b, a: the first and last parallel, a set of x4) come out of a
+    few thousand draws, which the plain draw of relations almost never gives."""
+    rng = np.random.default_rng(3)
+    drawn = [grouped_code(rng, 5) for _ in range(4000)]
+    assert all(code.problems() == [] for code in drawn)
+    realised = 0
+    for code in drawn[:200]:
+        try:
+            decode(code, seed=1, verify=True)
+            realised += 1
+        except CodeError:
+            pass
+    assert realised >= 170
+    # the leg codes of ParRobLib's translational 3-PRRRR and 3-RRRRR (as the catalogue
+    # encodes the legs of their imported designs): P or R, then groups a b b a, ...
+    listed = {
+        (5, 30, 0, 69, 0, 18),
+        (5, 30, 8, 69, 0, 18),
+        (5, 30, 10, 69, 0, 18),
+        (5, 30, 0, 68, 0, 19),
+        (5, 30, 0, 17, 0, 25),
+        (5, 31, 0, 68, 0, 19),
+        (5, 31, 0, 65, 0, 17),
+        (5, 31, 0, 17, 0, 25),
+    }
+
+    def hits(codes: list[SerialCode]) -> int:
+        return sum((c.n, c.x0, c.x1, c.x2, c.x3, c.x4) in listed for c in codes)
+
+    plain_rng = np.random.default_rng(3)
+    plain = [random_code(plain_rng, 5) for _ in range(4000)]
+    assert hits(drawn) >= 10
+    assert hits(plain) <= 2

@@ -3,6 +3,7 @@ against the app served by uvicorn on a seeded SQLite catalogue (as tests/test_we
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -25,7 +26,10 @@ CHROMIUM_ARGS = [
     "--disable-component-update",
     "--disable-sync",
 ]
+#: where the README's screenshots are written when asked (MANIPCAT_README_IMAGES=1);
+#: a run of the tests otherwise writes nothing in the checkout
 IMAGES = Path(__file__).resolve().parents[1] / "docs" / "images"
+WRITE_IMAGES = os.environ.get("MANIPCAT_README_IMAGES") == "1"
 TIMEOUT_MS = 15_000
 #: elementary axes drawn as lines per joint type (an S joint is drawn as its centre)
 LINES = {"R": 1, "P": 1, "H": 1, "C": 2, "U": 2, "E": 3, "S": 0}
@@ -126,8 +130,8 @@ def test_the_3prrr_in_3d_turns_highlights_and_moves(
         svg.scroll_into_view_if_needed()
         page.screenshot(path=str(tmp_path / "view3d.png"), full_page=False)
         svg.screenshot(path=str(tmp_path / "view3d-svg.png"))
-        if IMAGES.is_dir():
-            svg.screenshot(path=str(IMAGES / "view3d.png"))
+        if WRITE_IMAGES:
+            svg.screenshot(path=str(IMAGES / "view3d.png"))  # not in the README yet
 
         # dragging turns the view: the lines move
         box = svg.bounding_box()

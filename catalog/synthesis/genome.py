@@ -40,6 +40,7 @@ __all__ = [
     "aligned_joint",
     "allowed_types",
     "decode_genome",
+    "grouped_code",
     "random_code",
     "random_coupling",
     "random_genome",
@@ -202,12 +203,7 @@ def random_code(
     """A meaningful serial code of ``joints`` joints, its types among ``types``
     (``R``, ``P``) with at most :data:`MAX_PRISMATIC` P joints, each pair's
     intersection and orientation drawn from the meaningful ones."""
-    while True:
-        revolute = [
-            bool(rng.integers(0, 2)) if len(types) > 1 else "R" in types for _ in range(joints)
-        ]
-        if joints - sum(revolute) <= MAX_PRISMATIC:
-            break
+    revolute = _joint_types(rng, joints, types)
     x0 = sum(1 << k for k, r in enumerate(revolute) if r)
     x1 = x2 = 0
     for k in range(1, joints):
@@ -230,6 +226,70 @@ def random_code(
 
 #: the chance that a drawn code has a concurrent set (x3), and then a parallel set (x4)
 SET_CHANCE = 0.25
+#: direction groups of :func:`grouped_code`, the chance that a joint's axis joins the
+#: group of the one before, and that two consecutive axes of different groups are
+#: perpendicular (else general), and that two such revolute axes meet
+GROUPS = 3
+SAME_GROUP = 0.35
+PERPENDICULAR = 0.8
+MEET = 0.3
+
+
+def _joint_types(rng: np.random.Generator, joints: int, types: frozenset[str]) -> list[bool]:
+    """Revolute (True) or prismatic for each joint, among ``types``, at most
+    :data:`MAX_PRISMATIC` prismatic."""
+    while True:
+        revolute = [
+            bool(rng.integers(0, 2)) if len(types) > 1 else "R" in types for _ in range(joints)
+        ]
+        if joints - sum(revolute) <= MAX_PRISMATIC:
+            return revolute
+
+
+def grouped_code(
+    rng: np.random.Generator, joints: int, types: frozenset[str] = frozenset({"R", "P"})
+) -> SerialCode:
+    """A serial code of ``joints`` joints whose axes fall into direction groups, as
+    the legs of structure synthesis do (ParRobLib's ``Gelenkgruppen``): each axis
+    joins the group of the one before (parallel to it) or another of
+    :data:`GROUPS` (each two groups perpendicular, mostly, or in general
+    directions; two consecutive revolute axes of two groups meet now and then);
+    the members of one group that are not a run of consecutive joints are the
+    code's parallel set (x4)."""
+    revolute = _joint_types(rng, joints, types)
+    labels = [0]
+    for k in range(1, joints):
+        two_p = not revolute[k] and not revolute[k - 1]  # no two consecutive parallel P
+        if not two_p and rng.random() < SAME_GROUP:
+            labels.append(labels[-1])
+        else:
+            others = [g for g in range(GROUPS) if g != labels[-1]]
+            labels.append(others[int(rng.integers(0, len(others)))])
+    # one orientation for each two groups, so that the axes of a group agree
+    between = {
+        (g, h): 1 if rng.random() < PERPENDICULAR else 2
+        for g in range(GROUPS)
+        for h in range(g + 1, GROUPS)
+    }
+    x0 = sum(1 << k for k, r in enumerate(revolute) if r)
+    x1 = x2 = 0
+    for k in range(1, joints):
+        if labels[k] == labels[k - 1]:
+            continue  # parallel: orientation 00, no meeting
+        pair = (min(labels[k - 1], labels[k]), max(labels[k - 1], labels[k]))
+        x2 |= between[pair] << (2 * (k - 1))
+        if revolute[k] and revolute[k - 1] and rng.random() < MEET:
+            x1 |= 1 << (k - 1)
+    spread = [
+        members
+        for g in range(GROUPS)
+        if len(members := [k for k in range(joints) if labels[k] == g]) >= 2
+        and members[-1] - members[0] + 1 != len(members)  # not one run of joints
+    ]
+    x4 = 0
+    if spread:
+        x4 = sum(1 << k for k in spread[int(rng.integers(0, len(spread)))])
+    return SerialCode(joints, x0, x1, x2, 0, x4)
 
 
 def concurrent_pairs(joints: int, x1: int, x2: int, members: set[int]) -> tuple[int, int]:
@@ -269,7 +329,8 @@ def random_genome(rng: np.random.Generator, requirement: Requirement) -> Genome:
     legs = requirement.legs or 3
     low, high = requirement.leg_joints or DEFAULT_LEG_JOINTS
     joints = int(rng.integers(low, high + 1))
-    code = random_code(rng, joints, allowed_types(requirement))
+    draw = grouped_code if rng.random() < GROUPED_CHANCE else random_code
+    code = draw(rng, joints, allowed_types(requirement))
     base = requirement.actuator_placement == "base"
     seed = int(rng.integers(0, 2**31))
     radius = float(rng.uniform(*RADIUS))
@@ -291,6 +352,8 @@ def random_genome(rng: np.random.Generator, requirement: Requirement) -> Genome:
     )
 
 
+#: the chance that a drawn genome's code is drawn by direction groups (:func:`grouped_code`)
+GROUPED_CHANCE = 0.5
 #: the chance that a drawn genome draws each leg its own way (``own_geometry``)
 OWN_GEOMETRY_CHANCE = 0.5
 #: the chance that a drawn genome couples its legs by ParRobLib's methods
