@@ -359,6 +359,23 @@ class ClassTree(BaseModel):
     classes: dict[str, dict[str, Any]]
 
 
+class TopologyMember(BaseModel):
+    id: str
+    name: str
+    notation: str | None
+
+
+class TopologyClass(BaseModel):
+    key: str
+    count: int
+    designs: list[TopologyMember]
+
+
+class TopologyClasses(BaseModel):
+    total: int
+    classes: list[TopologyClass]
+
+
 class Health(BaseModel):
     status: Literal["ok"]
     version: str

@@ -3,9 +3,11 @@ and on PostgreSQL."""
 
 from __future__ import annotations
 
+import io
 import json
 import time
 import xml.etree.ElementTree as ET
+import zipfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -246,6 +248,41 @@ def test_bulk_import_modes_and_idempotence(api: httpx.Client):
     assert yaml_import["stored"] == 2
 
 
+def test_bulk_import_of_a_zip_archive_reads_each_member_by_its_suffix(api: httpx.Client):
+    """A zip of a YAML file of two documents, a JSON Lines file with one bad record
+    and a README (not a design file): the members in the order of their names,
+    each document at ``body/member#n`` (``:line`` for JSON Lines)."""
+    bad = seed_doc("planar_3r_arm")
+    bad["name"] = "zipped bad arm"
+    bad["joints"][1]["type"] = "Q"
+    two = "---\n".join(yaml.safe_dump(renamed("planar_2r_arm", f"2R zipped {k}")) for k in range(2))
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr("b/arms.yaml", two)
+        archive.writestr("a/more.jsonl", ndjson([renamed("planar_3r_arm", "3R zipped"), bad]))
+        archive.writestr("README.md", "not a design")
+    body = buffer.getvalue()
+    answer = api.post(
+        "/designs/import",
+        content=body,
+        headers={"content-type": "application/zip"},
+        params={"mode": "per-item"},
+    )
+    assert answer.status_code == 200, answer.text
+    report = answer.json()
+    assert (report["total"], report["stored"], report["failed"]) == (4, 3, 1)
+    [error] = report["errors"]
+    assert error["position"] == "body/a/more.jsonl:2"
+    assert error["field"].startswith("joints[1].type")
+    untyped = api.post("/designs/import", content=body, params={"mode": "per-item"}).json()
+    assert (untyped["total"], untyped["stored"], untyped["duplicates"]) == (4, 0, 3)
+    broken = api.post(
+        "/designs/import", content=body[:40], headers={"content-type": "application/zip"}
+    )
+    assert broken.status_code == 400
+    assert "zip" in broken.json()["detail"]
+
+
 def test_bulk_import_as_a_job_with_progress(api: httpx.Client):
     docs = [renamed("spherical_wrist", f"wrist {k}") for k in range(5)]
     accepted = api.post(
@@ -308,3 +345,23 @@ def test_writes_need_the_api_key_and_read_only_refuses_them(database: str):
     with client(Settings(database_url=database, read_only=True, seed_on_start=False)) as api_:
         problem(api_.post("/designs", json=renamed("planar_2r_arm", "read-only arm")), 403)
         assert api_.get("/health").json()["read_only"] is True
+
+
+def test_topology_classes_group_the_designs_by_their_topology_key(api: httpx.Client):
+    """GET /classes/topology: every design once, in the class of its topology key,
+    the largest classes first; the Tripteron and the paper's Fig. 3b 3-PRRR share
+    one (the same topology), the filters narrow it as they narrow GET /designs."""
+    answer = api.get("/classes/topology")
+    assert answer.status_code == 200, answer.text
+    grouped = answer.json()
+    assert grouped["total"] == api.get("/health").json()["designs"]
+    assert sum(c["count"] for c in grouped["classes"]) == grouped["total"]
+    counts = [c["count"] for c in grouped["classes"]]
+    assert counts == sorted(counts, reverse=True)
+    by_name = {d["name"]: c["key"] for c in grouped["classes"] for d in c["designs"]}
+    assert by_name["Tripteron"] == by_name["3-PRRR translational (Tripteron-like)"]
+    tripteron = api.get("/designs", params={"q": "Tripteron", "limit": 1}).json()["items"][0]
+    assert api.get(f"/designs/{tripteron['id']}").json()["keys"]["topology"] == by_name["Tripteron"]
+    serial = api.get("/classes/topology", params={"architecture": "serial"}).json()
+    listed = api.get("/designs", params={"architecture": "serial", "limit": 1000}).json()
+    assert serial["total"] == len(listed["items"])

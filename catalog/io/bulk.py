@@ -71,6 +71,8 @@ __all__ = [
     "StreamFormat",
     "format_of",
     "input_error",
+    "is_zip",
+    "iter_archive",
     "iter_paths",
     "iter_stream",
     "position_of",
@@ -501,7 +503,7 @@ def _iter_file(
     """One design file or zip archive (``fmt``: the format of every document in it)."""
     source = str(path)
     if _is_archive(path):
-        yield from _iter_archive(path, fmt, chunk_size, on_error, limits)
+        yield from _iter_archive(path, source, fmt, chunk_size, on_error, limits)
         return
     stream_format = fmt or format_of(path)
     try:
@@ -525,14 +527,35 @@ def _member_error(
     return None
 
 
+def iter_archive(
+    stream: IO[bytes],
+    source: str,
+    *,
+    fmt: StreamFormat | None = None,
+    chunk_size: int = CHUNK_SIZE,
+    on_error: ErrorHandler | None = None,
+    limits: Limits = DEFAULT_LIMITS,
+) -> Iterator[tuple[str, Any]]:
+    """``(position, document)`` for each document of the design files in a zip
+    archive read from a seekable binary ``stream`` (an uploaded body), members in
+    the order of their names, each read by its suffix (or as ``fmt``); positions
+    ``source/member#n``. Errors as :func:`iter_paths` gives them for an archive."""
+    return _iter_archive(stream, source, fmt, chunk_size, on_error, limits)
+
+
+def is_zip(first_bytes: bytes) -> bool:
+    """Whether a body starting with ``first_bytes`` is a zip archive (its signature)."""
+    return first_bytes[:4] in (b"PK\x03\x04", b"PK\x05\x06")
+
+
 def _iter_archive(
-    path: Path,
+    path: Path | IO[bytes],
+    source: str,
     fmt: StreamFormat | None,
     chunk_size: int,
     on_error: ErrorHandler | None,
     limits: Limits,
 ) -> Iterator[tuple[str, Any]]:
-    source = str(path)
     try:
         archive = zipfile.ZipFile(path)
     except (zipfile.BadZipFile, OSError) as exc:

@@ -712,6 +712,24 @@ class Repository:
                 session.scalar(select(func.count()).select_from(DesignRow).where(*conditions)) or 0
             )
 
+    def topology_members(
+        self, **filters: Unpack[DesignFilters]
+    ) -> Iterator[tuple[str, str, str, str | None]]:
+        """``(topology key, id, name, notation)`` of every design matching ``filters``,
+        by topology key, then oldest first: the members of each topology class, read
+        from the index columns alone (no document is parsed)."""
+        conditions = self._filters(filters)
+        stmt = (
+            select(DesignRow.topology_key, DesignRow.id, DesignRow.name, DesignRow.notation)
+            .where(*conditions)
+            .order_by(DesignRow.topology_key, DesignRow.created_at, DesignRow.id)
+        )
+        with self._read() as session:
+            rows = [
+                (key, ident, name, notation) for key, ident, name, notation in session.execute(stmt)
+            ]
+        yield from rows
+
     def iter_all(
         self, batch_size: int | None = None, **filters: Unpack[DesignFilters]
     ) -> Iterator[DesignRecord]:

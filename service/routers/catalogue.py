@@ -36,6 +36,34 @@ async def classes(request: Request, repo: Repo) -> dict[str, Any]:
 
 
 @router.get(
+    "/classes/topology",
+    response_model=schemas.TopologyClasses,
+    responses=schemas.problem_responses(400),
+)
+async def topology_classes(request: Request, repo: Repo, filters: Filters) -> dict[str, Any]:
+    """The topology classes (isomorphism classes at the topology level, the
+    characteristic constraints included) of the designs matching the filters, the
+    largest first, each with its members (id, name, notation), oldest first."""
+
+    def grouped() -> dict[str, Any]:
+        classes: dict[str, list[dict[str, Any]]] = {}
+        total = 0
+        for key, ident, name, notation in repo.topology_members(**filters):
+            classes.setdefault(key, []).append({"id": ident, "name": name, "notation": notation})
+            total += 1
+        ordered = sorted(classes.items(), key=lambda item: (-len(item[1]), item[0]))
+        return {
+            "total": total,
+            "classes": [
+                {"key": key, "count": len(members), "designs": members} for key, members in ordered
+            ],
+        }
+
+    result: dict[str, Any] = await run_cpu(request, grouped)
+    return result
+
+
+@router.get(
     "/reports/classification",
     response_class=Response,
     responses={

@@ -11,7 +11,7 @@ from fastapi.responses import JSONResponse, Response
 from catalog.catalogue import Dedup, ImportMode
 from catalog.diagram import composition_svg
 from catalog.errors import InputFormatError, Problem
-from catalog.io.bulk import iter_stream, sniff
+from catalog.io.bulk import is_zip, iter_archive, iter_stream, sniff
 from catalog.io.urdf import (
     UrdfExport,
     UrdfOptions,
@@ -33,6 +33,8 @@ DesignId = Annotated[Text, Path(max_length=64, description="a stored design's id
 JobId = Annotated[Text, Path(max_length=64, description="a job's id")]
 #: the media types of a URDF body
 URDF_TYPES = ("application/xml", "text/xml", "application/urdf+xml")
+#: the media types of a zip archive of design files
+ARCHIVE_TYPES = ("application/zip", "application/x-zip-compressed")
 IMPORT_TYPES = (
     "application/json",
     "application/x-ndjson",
@@ -44,16 +46,18 @@ IMPORT_TYPES = (
     "text/plain",
     "",
     *URDF_TYPES,
+    *ARCHIVE_TYPES,
 )
 #: the import body's declared media types: the design documents', and URDF
 IMPORT_BODY: dict[str, Any] = {
     "requestBody": {
         **schemas.IMPORT_BODY["requestBody"],
-        "description": "designs as a JSON array, JSON Lines or multi-document YAML, or one "
-        "robot as URDF (application/xml)",
+        "description": "designs as a JSON array, JSON Lines or multi-document YAML, a zip "
+        "archive of such files (application/zip), or one robot as URDF (application/xml)",
         "content": {
             **schemas.IMPORT_BODY["requestBody"]["content"],
             "application/xml": {"schema": {"type": "string"}},
+            "application/zip": {"schema": {"type": "string", "format": "binary"}},
         },
     }
 }
@@ -206,9 +210,11 @@ async def import_designs(
     ] = 0.0,
 ) -> JSONResponse:
     """Bulk import of a JSON array, JSON Lines (``application/x-ndjson``) or
-    multi-document YAML, or of one robot as URDF (``application/xml``; its
-    end-effector, configuration and branches as ``manipcat import --format urdf``
-    takes them, docs/URDF.md). With ``async=true`` it runs as a job (``GET /jobs/{id}``)."""
+    multi-document YAML, of a zip archive of such files (``application/zip``: each
+    member read by its suffix, positions ``body/member#n``), or of one robot as
+    URDF (``application/xml``; its end-effector, configuration and branches as
+    ``manipcat import --format urdf`` takes them, docs/URDF.md). With ``async=true``
+    it runs as a job (``GET /jobs/{id}``)."""
     kind = media_type(request)
     check_media_type(kind, IMPORT_TYPES)
     spool = tempfile.SpooledTemporaryFile(max_size=8 * 1024 * 1024)  # noqa: SIM115
@@ -217,9 +223,10 @@ async def import_designs(
             spool.write(chunk)
         spool.seek(0)
         first = spool.read(512)
-        fmt = sniff(request.headers.get("content-type"), first)
+        archive = kind in ARCHIVE_TYPES or is_zip(first)
+        fmt = "yaml" if archive else sniff(request.headers.get("content-type"), first)
         spool.seek(0)
-        urdf = _is_urdf_body(kind, first)
+        urdf = not archive and _is_urdf_body(kind, first)
     except BaseException:
         spool.close()
         raise
@@ -254,11 +261,12 @@ async def import_designs(
 
     def run(job_id: str | None) -> dict[str, Any]:
         try:
-            items = (
-                iter(urdf_items)
-                if urdf_items is not None
-                else iter_stream(spool, fmt, "body", limits=cfg.limits)
-            )
+            if urdf_items is not None:
+                items = iter(urdf_items)
+            elif archive:
+                items = iter_archive(spool, "body", limits=cfg.limits)
+            else:
+                items = iter_stream(spool, fmt, "body", limits=cfg.limits)
             return catalogue.import_items(
                 items, mode=mode, dedup=dedup, source="api", job_id=job_id
             ).as_dict()

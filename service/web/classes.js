@@ -2,7 +2,7 @@
  * The page's class tree and charts, in its Classes section (#classes, and
  * #classes=motion=M&architecture=A&topology=KEY for a class's members): the
  * catalogue by motion type, then architecture (GET /classes), then topology class
- * (the topology key of each design's record, GET /designs/{id}), with counts; the
+ * (GET /classes/topology: the designs grouped by topology key), with counts; the
  * designs per motion type and the sizes of the topology classes as inline SVG
  * charts. Each class opens its members. The facets of the inline script stay below.
  */
@@ -16,9 +16,8 @@
   const MOTIONS = [];
   for (let t = 0; t <= 3; t++) for (let r = 0; r <= 3; r++) MOTIONS.push(`${t}T${r}R`);
   const ARCHITECTURES = ["serial", "parallel"];
-  /** Above this many designs the topology classes are loaded on request (one GET a design). */
-  const AUTO_LOAD = 400;
-  const PARALLEL_REQUESTS = 6;
+  /** Above this many designs the topology classes are loaded on request (GET /classes/topology). */
+  const AUTO_LOAD = 20000;
 
   const root = document.getElementById("classes-tree-view");
   if (!root) return;
@@ -92,24 +91,18 @@
     model.counts = data.classes.motion || {};
   }
 
-  /** Each design's record, for its topology key (a few at a time). */
+  /** The topology classes and their members, in one request (GET /classes/topology). */
   function loadTopology() {
     if (model.loading) return model.loading;
-    const ids = [...model.architecture.keys()].filter((id) => !model.records.has(id));
-    let done = model.records.size;
     const progress = root.querySelector("#classes-topology-status");
+    if (progress) progress.textContent = "Reading the topology classes…";
     model.loading = (async () => {
-      const queue = ids.slice();
-      const worker = async () => {
-        while (queue.length) {
-          const id = queue.shift();
-          const { data } = await api(`/designs/${enc(id)}`);
-          model.records.set(id, { id, name: data.name, notation: data.notation, topology: (data.keys || {}).topology || `id:${id}` });
-          done++;
-          if (progress) progress.textContent = `Reading the topology classes: ${done} of ${model.total} designs…`;
+      const { data } = await api("/classes/topology");
+      for (const cls of data.classes) {
+        for (const d of cls.designs) {
+          model.records.set(d.id, { id: d.id, name: d.name, notation: d.notation, topology: cls.key });
         }
-      };
-      await Promise.all(Array.from({ length: PARALLEL_REQUESTS }, worker));
+      }
       model.topologyLoaded = true;
     })();
     model.loading.catch(() => { model.loading = null; });
@@ -274,11 +267,8 @@
       listing || h("p", { class: "status" }, "Loading the names…"),
       !topology ? h("p", {}, h("button", { type: "button", class: "ctree-catalogue", onclick: () => showInCatalogue(params) }, "Show them in the catalogue")) : null);
     if (!listing) {
-      // names come with the topology records: read them for this class only
-      await Promise.all(ids.filter((id) => !model.records.has(id)).map(async (id) => {
-        const { data } = await api(`/designs/${enc(id)}`);
-        model.records.set(id, { id, name: data.name, notation: data.notation, topology: (data.keys || {}).topology || `id:${id}` });
-      }));
+      // the names come with the topology classes, read in one request
+      await loadTopology();
       return openMembers(params, { focus });
     }
     if (focus) panel.querySelector("#class-members-title").focus({ preventScroll: true });

@@ -211,6 +211,7 @@
     ["application/json", "a JSON array (or one object)"],
     ["application/x-ndjson", "JSON Lines"],
     ["application/xml", "URDF (one robot)"],
+    ["application/zip", "a zip archive of such files"],
   ];
 
   const importState = { id: null, seq: 0, timer: null, watched: false };
@@ -223,11 +224,12 @@
     if (/\.(jsonl|ndjson)$/.test(name)) return "application/x-ndjson";
     if (name.endsWith(".json")) return "application/json";
     if (/\.(urdf|xml)$/.test(name)) return "application/xml";
+    if (name.endsWith(".zip")) return "application/zip";
     return "text/plain";
   }
 
   function buildImport(root) {
-    const file = h("input", { type: "file", accept: ".yaml,.yml,.json,.jsonl,.ndjson,.urdf,.xml,text/yaml,application/json" });
+    const file = h("input", { type: "file", accept: ".yaml,.yml,.json,.jsonl,.ndjson,.urdf,.xml,.zip,text/yaml,application/json,application/zip" });
     const format = select(IMPORT_FORMATS);
     const mode = select([["all-or-nothing", "all or nothing"], ["per-item", "per item"]]);
     const dedup = select([
