@@ -18,6 +18,7 @@ from catalog.errors import CodeError
 from catalog.geometry import Relation, pair_relations, plucker
 from catalog.io import parroblib as pl
 from catalog.io.documents import load_design, read_designs
+from catalog.io.parroblib import step_pose
 from catalog.io.serroblib import read_tables
 from catalog.isomorphism import design_keys, leg_designs
 from catalog.resources import parroblib_dir, serroblib_dir
@@ -126,8 +127,8 @@ def test_the_closure_s_jacobian_is_the_derivative_of_its_residual() -> None:
     for col in range(J.shape[1]):
         step = np.zeros(J.shape[1])
         step[col] = h
-        plus = coupled._move(qs, position, rotation, step, pose)
-        minus = coupled._move(qs, position, rotation, -step, pose)
+        plus = step_pose(qs, position, rotation, step, pose)
+        minus = step_pose(qs, position, rotation, -step, pose)
         r_plus, _ = coupled._residual_and_jacobian(*args, *plus, pose)
         r_minus, _ = coupled._residual_and_jacobian(*args, *minus, pose)
         assert np.allclose((r_plus - r_minus) / (2 * h), J[:, col], atol=1e-7), col

@@ -710,13 +710,18 @@ def _seed(name: str) -> int:
     return int.from_bytes(hashlib.sha256(f"parroblib/{name}".encode()).digest()[:8], "big")
 
 
-def _move(
+def step_pose(
     qs: FloatArray,
     position: FloatArray,
     rotation: FloatArray,
     step: FloatArray,
     pose: tuple[int, ...],
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """A closure's step taken: the joint values ``(legs, n)`` plus the step's first
+    ``legs * n`` entries, the platform position ``(3,)`` and rotation ``(3, 3)``
+    moved by its last ones along the pose coordinates ``pose`` (0-2 translations
+    along x, y, z in metres, 3-5 rotations about them in radians, applied on the
+    left)."""
     legs, n = qs.shape
     new_position = position.copy()
     new_rotation = rotation
@@ -763,7 +768,7 @@ def close_loops(
         if err < tol:
             return qs, position, rotation, err
         step = -(J.T @ np.linalg.solve(J @ J.T + damping * np.eye(len(r)), r))
-        trial = _move(qs, position, rotation, step, pose)
+        trial = step_pose(qs, position, rotation, step, pose)
         r_new, J_new = _residual_and_jacobian(joints, bases, points, directions, *trial, pose)
         new_cost = float(r_new @ r_new)
         if new_cost < cost:

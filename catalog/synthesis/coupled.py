@@ -50,6 +50,7 @@ from catalog.io.parroblib import (
     Dimensions,
     base_frames,
     platform_frames,
+    step_pose,
 )
 from catalog.kinematics.lie import exp_twist, rotation_onto
 from catalog.topology.serial_code import SerialCode, decode
@@ -324,25 +325,6 @@ def _residual_and_jacobian(
     return residual.reshape(-1), J
 
 
-def _move(
-    qs: FloatArray,
-    position: FloatArray,
-    rotation: FloatArray,
-    step: FloatArray,
-    pose: tuple[int, ...],
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    legs, n = qs.shape
-    new_position = position.copy()
-    new_rotation = rotation
-    for col, coord in enumerate(pose):
-        value = float(step[legs * n + col])
-        if coord < 3:
-            new_position[coord] += value
-        else:
-            new_rotation = _rotation(coord - 3, value) @ new_rotation
-    return qs + step[: legs * n].reshape(legs, n), new_position, new_rotation
-
-
 def _solve(
     types: Sequence[str],
     directions: FloatArray,
@@ -373,7 +355,7 @@ def _solve(
         if float(np.max(np.abs(r))) < tol:
             break
         step = -(J.T @ np.linalg.solve(J @ J.T + damping * np.eye(len(r)), r))
-        trial = _move(qs, position, rotation, step, pose)
+        trial = step_pose(qs, position, rotation, step, pose)
         r_new, J_new = evaluate(*trial)
         new_cost = float(r_new @ r_new)
         if new_cost < cost:
