@@ -14,7 +14,9 @@
    classes found, best distance, the ParRobLib classes rediscovered (recall), the
    classes found that ParRobLib does not list (in no folder of the catalogue),
    and the check that every class found meets the requirement when analysed
-   again from its stored document (never an invalid design kept).
+   again from its stored document (never an invalid design kept), and the leg
+   codes of ParRobLib's robots (their first leg's serial code, as the catalogue
+   encodes it) among those of the classes found.
 
 ``--out DIR`` writes each run's record and report (``DIR/<requirement>-<method>/``,
 as ``manipcat synthesize`` writes them) and stores the designs found in the
@@ -38,6 +40,7 @@ from catalog.catalogue import Catalogue
 from catalog.errors import InputFormatError
 from catalog.io.documents import load_design
 from catalog.io.parroblib import iter_documents
+from catalog.isomorphism import leg_designs
 from catalog.kinematics.motion import MobilityOptions
 from catalog.parallel import LocalExecutor
 from catalog.resources import parroblib_dir
@@ -45,6 +48,7 @@ from catalog.store import Repository, make_engine, upgrade
 from catalog.synthesis import Requirement, distance, meets, read_requirement
 from catalog.synthesis.report import run_report
 from catalog.synthesis.runs import RunSpec, run_record, store_found, synthesize
+from catalog.topology.serial_code import encode
 
 ROOT = Path(__file__).resolve().parents[1]
 REQUIREMENTS = {
@@ -104,6 +108,30 @@ def parroblib_classes(url: str, requirement: Requirement, folder: str | None) ->
     return {"meeting": meeting, "valid": valid, "all": every, "robots": robots}
 
 
+def leg_code(document: dict[str, Any]) -> tuple[int, ...] | None:
+    """The serial code ``(n, x0, x1, x2, x3, x4)`` of a design's first leg, as the
+    catalogue encodes it from the leg's axes (None when the leg is no serial chain)."""
+    leg = leg_designs(load_design(document))[0]
+    code = encode(leg)
+    return None if code is None else (code.n, code.x0, code.x1, code.x2, code.x3, code.x4)
+
+
+def parroblib_leg_codes(url: str, requirement: Requirement, folder: str) -> set[tuple[int, ...]]:
+    """The leg codes of the library's robots of ``folder`` that meet ``requirement``."""
+    codes: set[tuple[int, ...]] = set()
+    engine = make_engine(url)
+    try:
+        for row in Repository(engine).iter_all():
+            source = row.source if isinstance(row.source, dict) else {}
+            if source.get("library") != "parroblib" or source.get("motion_folder") != folder:
+                continue
+            if distance(requirement, row.analysis) == 0.0 and (code := leg_code(row.document)):
+                codes.add(code)
+    finally:
+        engine.dispose()
+    return codes
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--catalogue", help="a catalogue holding ParRobLib's 3T0R and 3T1R")
@@ -124,6 +152,7 @@ def main() -> None:
             file, folder = REQUIREMENTS[name]
             requirement = read_requirement(ROOT / "examples" / "requirements" / file)
             library = parroblib_classes(url, requirement, folder)
+            legs = parroblib_leg_codes(url, requirement, folder) if folder else set()
             print(
                 f"{name}: ParRobLib {library['robots']} robots meeting the requirement in "
                 f"{len(library['meeting'])} classes ({len(library['valid'])} classes valid)"
@@ -148,6 +177,11 @@ def main() -> None:
                     f"{again} of {result.classes} meet it analysed again"
                 )
                 if folder:
+                    found_legs = {leg_code(f.document) for f in result.found}
+                    line += (
+                        f"; ParRobLib leg codes among the classes found {len(found_legs & legs)}"
+                        f" of {len(legs)}"
+                    )
                     found = keys & library["meeting"]
                     wider = keys & library["valid"]
                     line += (

@@ -1,5 +1,5 @@
 """The web page in a browser: Debian's Chromium, driven by Playwright, against the app
-served by uvicorn on a seeded SQLite catalogue.
+served by uvicorn on a seeded SQLite catalogue (the setup is tests/browsers.py).
 
 CI installs the browser with ``apt-get install chromium``; without it these tests fail
 (they are not skipped), so that a missing browser is never mistaken for a passing page.
@@ -10,74 +10,24 @@ from __future__ import annotations
 import json
 import re
 from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import httpx
 import pytest
 import yaml
-from playwright.sync_api import Browser, Locator, Page, Request, expect, sync_playwright
-from servers import serving
+from browsers import api, browser, opened, serve_catalogue
+from playwright.sync_api import Browser, Locator, Page, Request, expect
 
-from catalog.settings import Settings
+__all__ = ["api", "browser"]  # fixtures shared with the other browser tests
 
-CHROMIUM = Path("/usr/bin/chromium")
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 SEEDS = Path(__file__).resolve().parents[1] / "seeds"
-TIMEOUT_MS = 15_000
 
 
 @pytest.fixture(scope="module")
 def base_url(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
-    database = tmp_path_factory.mktemp("web") / "catalog.db"
-    with serving(Settings(database_url=f"sqlite:///{database}", finite_check=False)) as url:
+    with serve_catalogue(tmp_path_factory, "web") as url:
         yield url
-
-
-@pytest.fixture(scope="module")
-def api(base_url: str) -> Iterator[httpx.Client]:
-    with httpx.Client(base_url=base_url, timeout=60) as client:
-        yield client
-
-
-@pytest.fixture(scope="module")
-def browser() -> Iterator[Browser]:
-    if not CHROMIUM.is_file():
-        pytest.fail(
-            f"{CHROMIUM} is missing: the browser tests need Debian's Chromium "
-            "(apt-get install chromium)",
-            pytrace=False,
-        )
-    expect.set_options(timeout=TIMEOUT_MS)
-    with sync_playwright() as playwright:
-        chromium = playwright.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
-        yield chromium
-        chromium.close()
-
-
-@contextmanager
-def opened(browser: Browser, url: str) -> Iterator[Page]:
-    """The page at ``url`` in a fresh browser context; no script error may occur."""
-    context = browser.new_context(viewport={"width": 1280, "height": 1000})
-    page = context.new_page()
-    page.set_default_timeout(TIMEOUT_MS)
-    errors: list[Exception] = []
-    page.on("pageerror", errors.append)
-    page.goto(url)
-    try:
-        yield page
-    finally:
-        context.close()
-    assert not errors, errors
 
 
 @pytest.fixture
@@ -259,12 +209,11 @@ def test_a_valid_yaml_document_is_analysed_and_not_stored(page: Page, api: httpx
 def test_storing_needs_the_key_when_one_is_set(
     browser: Browser, tmp_path_factory: pytest.TempPathFactory
 ):
-    database = tmp_path_factory.mktemp("web-key") / "catalog.db"
     key = "web-test-key"
-    settings = Settings(
-        database_url=f"sqlite:///{database}", finite_check=False, api_key=key, seed_on_start=False
-    )
-    with serving(settings) as url, opened(browser, f"{url}/") as page:
+    with (
+        serve_catalogue(tmp_path_factory, "web-key", api_key=key, seed_on_start=False) as url,
+        opened(browser, f"{url}/") as page,
+    ):
         settled(page)
         expect(page.locator("#list-status")).to_have_text("The catalogue is empty.")
         page.get_by_label("Design document").fill(

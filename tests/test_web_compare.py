@@ -12,28 +12,16 @@ from __future__ import annotations
 import os
 import re
 from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import httpx
 import pytest
-from playwright.sync_api import Browser, Page, expect, sync_playwright
-from servers import serving
+from browsers import api, browser, opened, serve_catalogue
+from playwright.sync_api import Browser, Page, expect
 
-from catalog.settings import Settings
+__all__ = ["api", "browser"]  # fixtures shared with the other browser tests
 
-CHROMIUM = Path("/usr/bin/chromium")
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
-TIMEOUT_MS = 15_000
 #: where the README's screenshots are written when asked (MANIPCAT_README_IMAGES=1);
 #: a run of the tests otherwise writes nothing in the checkout
 IMAGES = Path(__file__).resolve().parents[1] / "docs" / "images"
@@ -42,46 +30,8 @@ WRITE_IMAGES = os.environ.get("MANIPCAT_README_IMAGES") == "1"
 
 @pytest.fixture(scope="module")
 def base_url(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
-    database = tmp_path_factory.mktemp("web-compare") / "catalog.db"
-    with serving(Settings(database_url=f"sqlite:///{database}", finite_check=False)) as url:
+    with serve_catalogue(tmp_path_factory, "web-compare") as url:
         yield url
-
-
-@pytest.fixture(scope="module")
-def api(base_url: str) -> Iterator[httpx.Client]:
-    with httpx.Client(base_url=base_url, timeout=60) as client:
-        yield client
-
-
-@pytest.fixture(scope="module")
-def browser() -> Iterator[Browser]:
-    if not CHROMIUM.is_file():
-        pytest.fail(
-            f"{CHROMIUM} is missing: the browser tests need Debian's Chromium "
-            "(apt-get install chromium)",
-            pytrace=False,
-        )
-    expect.set_options(timeout=TIMEOUT_MS)
-    with sync_playwright() as playwright:
-        chromium = playwright.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
-        yield chromium
-        chromium.close()
-
-
-@contextmanager
-def opened(browser: Browser, url: str, width: int = 1280) -> Iterator[Page]:
-    """The page at ``url`` in a fresh browser context; no script error may occur."""
-    context = browser.new_context(viewport={"width": width, "height": 1000})
-    page = context.new_page()
-    page.set_default_timeout(TIMEOUT_MS)
-    errors: list[Exception] = []
-    page.on("pageerror", errors.append)
-    page.goto(url)
-    try:
-        yield page
-    finally:
-        context.close()
-    assert not errors, errors
 
 
 def seed(api: httpx.Client, source_end: str) -> dict[str, Any]:

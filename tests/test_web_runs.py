@@ -10,81 +10,28 @@ from __future__ import annotations
 import re
 import time
 from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import httpx
 import pytest
 import yaml
-from playwright.sync_api import Browser, Page, expect, sync_playwright
-from servers import serving
+from browsers import api, browser, opened, serve_catalogue
+from playwright.sync_api import Browser, Page, expect
 
-from catalog.settings import Settings
+__all__ = ["api", "browser"]  # fixtures shared with the other browser tests
 
-CHROMIUM = Path("/usr/bin/chromium")
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 ROOT = Path(__file__).resolve().parents[1]
 SEEDS = ROOT / "seeds"
 REQUIREMENTS = ROOT / "examples" / "requirements"
-TIMEOUT_MS = 15_000
 #: a synthesis run of 64 evaluations takes a few seconds; the page polls once a second
 RUN_TIMEOUT_MS = 90_000
 
 
 @pytest.fixture(scope="module")
 def base_url(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
-    database = tmp_path_factory.mktemp("web-runs") / "catalog.db"
-    settings = Settings(
-        database_url=f"sqlite:///{database}", finite_check=False, synthesis_workers=1
-    )
-    with serving(settings) as url:
+    with serve_catalogue(tmp_path_factory, "web-runs", synthesis_workers=1) as url:
         yield url
-
-
-@pytest.fixture(scope="module")
-def api(base_url: str) -> Iterator[httpx.Client]:
-    with httpx.Client(base_url=base_url, timeout=60) as client:
-        yield client
-
-
-@pytest.fixture(scope="module")
-def browser() -> Iterator[Browser]:
-    if not CHROMIUM.is_file():
-        pytest.fail(
-            f"{CHROMIUM} is missing: the browser tests need Debian's Chromium "
-            "(apt-get install chromium)",
-            pytrace=False,
-        )
-    expect.set_options(timeout=TIMEOUT_MS)
-    with sync_playwright() as playwright:
-        chromium = playwright.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
-        yield chromium
-        chromium.close()
-
-
-@contextmanager
-def opened(browser: Browser, url: str, width: int = 1280) -> Iterator[Page]:
-    """The page at ``url`` in a fresh browser context; no script error may occur."""
-    context = browser.new_context(viewport={"width": width, "height": 1000})
-    page = context.new_page()
-    page.set_default_timeout(TIMEOUT_MS)
-    errors: list[Exception] = []
-    page.on("pageerror", errors.append)
-    page.goto(url)
-    try:
-        yield page
-    finally:
-        context.close()
-    assert not errors, errors
 
 
 def no_sideways_scroll(page: Page) -> None:
@@ -338,17 +285,14 @@ def test_the_address_of_a_run_opens_it(
 def test_writes_send_the_key_given_in_the_analyser(
     browser: Browser, tmp_path_factory: pytest.TempPathFactory, tmp_path: Path
 ):
-    database = tmp_path_factory.mktemp("web-runs-key") / "catalog.db"
     key = "web-runs-key"
-    settings = Settings(
-        database_url=f"sqlite:///{database}",
-        finite_check=False,
-        synthesis_workers=1,
-        api_key=key,
-        seed_on_start=False,
-    )
     path = stream_file(tmp_path)
-    with serving(settings) as url, opened(browser, f"{url}/#import") as page:
+    with (
+        serve_catalogue(
+            tmp_path_factory, "web-runs-key", synthesis_workers=1, api_key=key, seed_on_start=False
+        ) as url,
+        opened(browser, f"{url}/#import") as page,
+    ):
         view = page.locator("#import")
         expect(view.locator("[data-write-hint]")).to_contain_text("need the catalogue's API key")
         view.get_by_label("File").set_input_files(str(path))
