@@ -185,3 +185,18 @@ def test_actuated_axes_are_checked_and_the_error_names_the_field(change: dict, m
     problem = info.value.problems[0]
     assert problem.field == "joints[0].actuated_axes"
     assert message in problem.message
+
+
+def test_a_levenberg_marquardt_step_is_defined_where_its_damping_is_too_small():
+    """Two equal rows of size 1e4: M Mᵀ + 1e-14 I is singular in floating point
+    (1e-14 is lost against 1e8), so the step is taken at the rank threshold's
+    damping: the minimum-norm solution of x1 = 1e-4 (both rows), x2 = 0. Where the
+    damping suffices the step is the plain formula, to the bit."""
+    M = np.array([[1e4, 0.0], [1e4, 0.0]])
+    with pytest.raises(np.linalg.LinAlgError):
+        np.linalg.solve(M @ M.T + 1e-14 * np.eye(2), np.ones(2))
+    np.testing.assert_allclose(linalg.damped_step(M, np.ones(2), 1e-14), [1e-4, 0.0], rtol=1e-9)
+    rng = np.random.default_rng(5)
+    J, r = rng.normal(size=(6, 9)), rng.normal(size=6)
+    plain = J.T @ np.linalg.solve(J @ J.T + 1e-3 * np.eye(6), r)
+    assert np.array_equal(linalg.damped_step(J, r, 1e-3), plain)

@@ -72,6 +72,7 @@ from catalog.io.serroblib import (
     symbol_kind,
 )
 from catalog.kinematics.lie import skew
+from catalog.kinematics.linalg import damped_step
 from catalog.kinematics.motion import MobilityOptions, analyze_mobility
 from catalog.parallel import ordered_map, pool_size, process_pool
 
@@ -767,7 +768,7 @@ def close_loops(
         err = float(np.max(np.abs(r)))
         if err < tol:
             return qs, position, rotation, err
-        step = -(J.T @ np.linalg.solve(J @ J.T + damping * np.eye(len(r)), r))
+        step = -damped_step(J, r, damping)
         trial = step_pose(qs, position, rotation, step, pose)
         r_new, J_new = _residual_and_jacobian(joints, bases, points, directions, *trial, pose)
         new_cost = float(r_new @ r_new)

@@ -134,3 +134,20 @@ def solve_many(M: FloatArray, b: FloatArray) -> FloatArray:
     y = np.linalg.solve(gram, b[..., None])[..., 0]
     x: FloatArray = np.einsum("kri,kr->ki", M, y)
     return x
+
+
+def damped_step(M: FloatArray, b: FloatArray, damping: float) -> FloatArray:
+    """Levenberg-Marquardt's minimum-norm step ``x = Mᵀ (M Mᵀ + μ I)⁻¹ b`` for ``M``
+    ``(r, c)``, ``b`` ``(r,)``, with ``μ = damping``; returns ``(c,)``. Where ``M Mᵀ +
+    damping I`` is singular in floating point (a damping too small for the scale of
+    ``M``), ``μ`` is raised to the rank threshold's damping of :func:`solve_many`,
+    so that the step is always defined."""
+    gram = M @ M.T
+    rows = len(gram)
+    try:
+        y = np.linalg.solve(gram + damping * np.eye(rows), b)
+    except np.linalg.LinAlgError:
+        mu = max(damping, RANK_RTOL**2 * float(np.trace(gram)), _FLOOR)
+        y = np.linalg.solve(gram + mu * np.eye(rows), b)
+    x: FloatArray = M.T @ y
+    return x

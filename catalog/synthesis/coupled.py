@@ -53,6 +53,7 @@ from catalog.io.parroblib import (
     step_pose,
 )
 from catalog.kinematics.lie import exp_twist, rotation_onto
+from catalog.kinematics.linalg import damped_step
 from catalog.topology.serial_code import SerialCode, decode
 
 __all__ = [
@@ -354,7 +355,7 @@ def _solve(
     for _ in range(iterations):
         if float(np.max(np.abs(r))) < tol:
             break
-        step = -(J.T @ np.linalg.solve(J @ J.T + damping * np.eye(len(r)), r))
+        step = -damped_step(J, r, damping)
         trial = step_pose(qs, position, rotation, step, pose)
         r_new, J_new = evaluate(*trial)
         new_cost = float(r_new @ r_new)

@@ -74,6 +74,8 @@ def evaluate(
         design = load_design(document)
     except ManipcatError as exc:
         return Evaluation(genome, {}, UNBUILDABLE, None, None, str(exc))
+    except np.linalg.LinAlgError as exc:  # a closure's system singular: no design
+        return Evaluation(genome, {}, UNBUILDABLE, None, None, f"degenerate geometry: {exc}")
     try:
         analysis = analyze(design, options)
         key = design_keys(design)["topology"]
