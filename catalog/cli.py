@@ -1363,7 +1363,7 @@ def synthesize(
     else:
         typer.echo(
             f"evaluated {result.evaluated} ({where}): {result.valid} met the requirement, "
-            f"{result.classes} distinct classes written to {out}"
+            f"{result.classes} distinct class{'' if result.classes == 1 else 'es'} written to {out}"
             + ("" if stored is None else f", {summary['new']} new in the catalogue")
         )
 

@@ -23,7 +23,7 @@ seed and the number of evaluations.
 
 from __future__ import annotations
 
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -31,10 +31,17 @@ import numpy as np
 
 from catalog.kinematics.motion import MobilityOptions
 from catalog.parallel import Executor
+from catalog.synthesis.coupled import (
+    BASE_METHODS,
+    PLATFORM_METHODS,
+    POSE_COORDINATES,
+    CouplingGenes,
+)
 from catalog.synthesis.genome import (
     DEFAULT_LEG_JOINTS,
     MAX_PRISMATIC,
     RADIUS,
+    TURNS,
     Genome,
     aligned_joint,
     allowed_types,
@@ -43,10 +50,10 @@ from catalog.synthesis.genome import (
     random_genome,
 )
 from catalog.synthesis.requirement import Requirement
-from catalog.synthesis.search import Run, SearchResult
+from catalog.synthesis.search import Evaluation, Run, SearchResult
 from catalog.topology.serial_code import SerialCode, pair_options
 
-__all__ = ["GeneticOptions", "crossover", "genetic_search", "mutate"]
+__all__ = ["GeneticOptions", "coupling_variants", "crossover", "genetic_search", "mutate"]
 
 Pair = tuple[int, int]
 
@@ -57,7 +64,10 @@ class GeneticOptions:
     ``tournament`` drawn for each parent, the ``elite`` best kept as they are,
     ``crossover`` the chance of a child from two parents, ``mutation`` the chance
     of each kind of mutation, ``share`` the score added per other individual of the
-    same topology class."""
+    same topology class, ``immigrants`` the genomes drawn afresh each generation in
+    place of bred ones (they keep the search looking where the population is not),
+    ``sweep`` the coupled variants of valid legs evaluated a generation besides the
+    children (:func:`coupling_variants`; 0: none)."""
 
     population: int = 32
     tournament: int = 3
@@ -65,6 +75,28 @@ class GeneticOptions:
     crossover: float = 0.5
     mutation: float = 0.3
     share: float = 0.5
+    immigrants: int = 8
+    sweep: int = 32
+
+
+def coupling_variants(genome: Genome, requirement: Requirement) -> list[Genome]:
+    """The leg of ``genome`` (its code, geometry seed and actuated joint) coupled in
+    every way the coupling genes allow: each base method, platform method and turn,
+    in that order (4 x 6 x 3 = 72 genomes). A leg that meets the requirement in one
+    placement often does in others, each another topology class: structure
+    synthesis lists a leg with several couplings."""
+    motion = requirement.motion if requirement.motion in POSE_COORDINATES else "3T3R"
+    return [
+        replace(
+            genome,
+            coupling=CouplingGenes(base=base, platform=platform, motion=motion, turn=turn),
+            aligned=False,
+            own_geometry=False,
+        )
+        for base in sorted(BASE_METHODS)
+        for platform in sorted(PLATFORM_METHODS)
+        for turn in TURNS
+    ]
 
 
 def _parts(code: SerialCode) -> tuple[list[bool], list[Pair], set[int], set[int]]:
@@ -239,8 +271,33 @@ def genetic_search(
     ga = genetic or GeneticOptions()
     run = Run(requirement, evaluations, options, budget, progress, executor)
     rng = np.random.default_rng(seed)
+    swept: set[tuple[int, ...]] = set()
+    #: the coupled variants waiting, by the leg's number of joints
+    sweeps: dict[int, deque[Genome]] = {}
+
+    def sweep_valid(scored: list[Evaluation]) -> None:
+        """Queue the coupled variants of each valid leg not swept yet."""
+        for e in scored:
+            code = e.genome.code
+            leg = (code.n, code.x0, code.x1, code.x2, code.x3, code.x4, e.genome.actuated)
+            if e.distance == 0.0 and leg not in swept:
+                swept.add(leg)
+                queue = sweeps.setdefault(code.n, deque())
+                queue.extend(coupling_variants(e.genome, requirement))
+
+    def next_variants(count: int) -> list[Genome]:
+        """``count`` variants (or those left), taken in turn from the legs of each
+        number of joints, fewest first, so that no leg length starves the others."""
+        taken: list[Genome] = []
+        while len(taken) < count and any(sweeps.values()):
+            for n in sorted(sweeps):
+                if sweeps[n] and len(taken) < count:
+                    taken.append(sweeps[n].popleft())
+        return taken
+
     first = [random_genome(rng, requirement) for _ in range(run.room(ga.population))]
     population = run.score_all(first)
+    sweep_valid(population)
     generation = 0
     while not run.done() and population:
         generation += 1
@@ -252,11 +309,16 @@ def genetic_search(
         ranked = sorted(range(len(population)), key=lambda i: (shared[i], i))
         elite = [population[i] for i in ranked[: ga.elite]]
         bred: list[Genome] = []
-        for _ in range(run.room(ga.population - len(elite))):
+        room = run.room(ga.population - len(elite))
+        for _ in range(room - min(ga.immigrants, room)):
             parent = population[_tournament(rng, shared, ga.tournament)].genome
             if rng.random() < ga.crossover:
                 other = population[_tournament(rng, shared, ga.tournament)].genome
                 parent = crossover(rng, parent, other, requirement)
             bred.append(mutate(rng, parent, requirement, ga.mutation))
-        population = elite + run.score_all(bred, generation)
+        bred += [random_genome(rng, requirement) for _ in range(room - len(bred))]
+        variants = next_variants(ga.sweep)
+        scored = run.score_all(bred + variants, generation)
+        sweep_valid(scored)
+        population = elite + scored[: len(bred)]
     return run.result
