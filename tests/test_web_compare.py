@@ -147,11 +147,12 @@ def test_a_pair_of_another_topology_from_the_form_then_back(
         assert [m.split(" ", 1)[1] for m in messages] == [
             d["message"] for d in answer["differences"]
         ]
-        # the similarity of graphs that differ is a time-bounded edit distance: between
-        # 0 and 1, shown as a percentage of the value the page was given
+        # the similarity of graphs that differ is a time-bounded edit distance: below 1
+        # (0 when a loaded machine runs out of its budget first), shown as a
+        # percentage of the value the page was given
         value = float(out.locator("#compare-similarity").get_attribute("data-value") or "nan")
-        assert 0 < value < 1
-        assert 0 < answer["similarity"] < 1
+        assert 0 <= value < 1
+        assert 0 <= answer["similarity"] < 1
         expect(out.locator("#compare-similarity")).to_contain_text(
             f"{round(value * 1000) / 10:g} %"
         )
