@@ -8,6 +8,7 @@ by hand in each test.
 
 from __future__ import annotations
 
+import json
 import math
 from collections import Counter
 from pathlib import Path
@@ -24,7 +25,7 @@ from catalog.errors import InputFormatError
 from catalog.io import parroblib as pl
 from catalog.io.documents import load_design
 from catalog.io.serroblib import read_tables
-from catalog.kinematics.motion import Mobility, analyze_mobility
+from catalog.kinematics.motion import Mobility, MobilityOptions, analyze_mobility
 from catalog.resources import parroblib_dir, serroblib_dir
 from catalog.settings import Settings
 from catalog.store import Repository, make_engine
@@ -269,6 +270,59 @@ def test_a_listed_translational_3puu_is_found_schoenflies() -> None:
     assert (found.dof, found.motion) == (4, "3T1R")
     assert found.motion_qualifier is not None
     assert tuple(found.ee_flags) == (1, 1, 1, 0, 0, 1)
+
+
+def test_an_actuation_singular_at_the_first_configuration_is_assembled_where_it_holds() -> None:
+    """P4RRRRR6G3P1 (3T1R, four R-R-R-R-R legs, groups 1-1-2-2-2): the first regular
+    closed configuration is an actuation singularity of A4 (the fourth joints of
+    the planar 3R part), where holding them leaves the platform a motion; at the
+    next regular one it holds, so the actuation holds generically, as the library's
+    rank loss 0 says. A1 and A2 (the first two axes, rank loss 3) hold at none:
+    their documents keep the first configuration, which A3 shares."""
+    found = {
+        d["metadata"]["parroblib"]["actuation"]: (d, analysed(d))
+        for _, d in documents("P4RRRRR6G3P1")
+    }
+    assert {a: (m.motion, m.actuation["holds_end_effector"]) for a, (_, m) in found.items()} == {
+        1: ("3T1R", False),
+        2: ("3T1R", False),
+        3: ("3T1R", True),
+        4: ("3T1R", True),
+    }
+    joints = {
+        a: [j["axis"] for leg in d["legs"] for j in leg["joints"]] for a, (d, _) in found.items()
+    }
+    assert joints[1] == joints[2] == joints[3] != joints[4]
+    # at A3's configuration, A4 does not hold: the one the retry stepped past
+    at_first = json.loads(json.dumps(found[3][0]))
+    for leg in at_first["legs"]:
+        for k, joint in enumerate(leg["joints"]):
+            joint.pop("actuated", None)
+            if k == 3:
+                joint["actuated"] = True
+    assert analysed(at_first).actuation["holds_end_effector"] is False
+
+
+def test_a_robot_is_assembled_in_the_operation_mode_where_its_platform_moves_most(
+    legs: dict[str, object],
+) -> None:
+    """P6PRRRRR2G8P5 (3T3R, six P-R-R-R-R-R legs, groups 1-2-3-3-4-4, pairs at base
+    and platform): its first regular closed configuration lies in a mode where the
+    platform moves in four directions only (3T1R) with two idle motions, DOF 6
+    there too, the finite check confirming it. Other starts close in the 3T3R mode
+    the library lists, and the design is assembled there."""
+    found = robot("P6PRRRRR2G8P5")
+    check = pl._Regular(found, MobilityOptions())
+    configurations = pl.closed_configurations(
+        found, legs[found.leg_chain], "", pl.Dimensions(), accept=check
+    )
+    next(assembly for accepted, _, _, assembly in configurations if accepted)
+    assert check.last is not None
+    assert (check.last.dof, check.last.dom, check.last.motion) == (6, 4, "3T1R")
+    [(_, document)] = documents("P6PRRRRR2G8P5")
+    mobility = analysed(document)
+    assert (mobility.dof, mobility.dom, mobility.motion, mobility.singular) == (6, 6, "3T3R", False)
+    assert mobility.actuation["holds_end_effector"] is True  # rank loss 0
 
 
 def test_the_same_robot_gives_the_same_bytes() -> None:

@@ -73,7 +73,7 @@ from catalog.io.serroblib import (
 )
 from catalog.kinematics.lie import skew
 from catalog.kinematics.linalg import damped_step
-from catalog.kinematics.motion import MobilityOptions, analyze_mobility
+from catalog.kinematics.motion import Mobility, MobilityOptions, analyze_mobility
 from catalog.parallel import ordered_map, pool_size, process_pool
 
 __all__ = [
@@ -96,6 +96,7 @@ __all__ = [
     "base_frames",
     "build",
     "close_loops",
+    "closed_configurations",
     "end_effector_axis",
     "free_angles",
     "free_lengths",
@@ -842,7 +843,7 @@ def _variants(robot: Robot, dims: Dimensions) -> list[Dimensions]:
     return [dims]
 
 
-def assemble(
+def closed_configurations(
     robot: Robot,
     row: SerRobLibRow,
     codes: str,
@@ -851,27 +852,25 @@ def assemble(
     accept: Callable[[tuple[LegJoint, ...], Assembly], str | None] | None = None,
     draws: int = 12,
     starts: int = 3,
-) -> tuple[tuple[LegJoint, ...], Assembly]:
-    """The robot's leg (its constants bound) and a closed configuration of its legs.
+) -> Iterator[tuple[bool, bool, tuple[LegJoint, ...], Assembly]]:
+    """Every closed configuration of the robot's legs the assembly finds, lazily, in
+    the order tried: ``(accepted, groups held, leg joints, assembly)``.
 
     Tries ``draws`` sets of leg constants (SerRobLib's generic values, then free
     lengths drawn in ``_LENGTHS`` of either sign and the ``a``-coded angles drawn
     away from multiples of pi/2) and, for each, ``starts`` guesses of the joint
     values and the platform position (the generic joint values with the platform
     ``dims.height`` above the base, then random ones), all from a generator seeded
-    by the robot's name, so that the same robot always gives the same design. For
+    by the robot's name, so that the same robot always gives the same designs. For
     P8, P9 and P10 each coupling angle of :func:`_variants` is tried in turn.
 
-    A closed configuration is kept when every leg's parallel-axis groups are the
+    A configuration is accepted when every leg's parallel-axis groups are the
     list's (where it gives them) and ``accept(joints, assembly)`` returns no
-    reason against it (a singular configuration, say). When none is, the best
-    closed one is returned: groups right before ``accept`` satisfied, earliest
-    first. Raises :class:`AssemblyError` when no start closes.
+    reason against it (a singular configuration, say).
     """
     names = free_lengths(row)
     angle_names = free_angles(row)
     bases = base_frames(robot.base_method, robot.legs, dims)
-    fallback: tuple[tuple[bool, bool], tuple[LegJoint, ...], Assembly] | None = None
     for variant in _variants(robot, dims):
         rng = np.random.default_rng(_seed(robot.name))
         couplings = platform_frames(robot.platform_method, robot.legs, variant)
@@ -894,17 +893,52 @@ def assemble(
                     robot.groups, [leg_groups(axes) for axes in assembly.axes]
                 )
                 accepted = groups_ok and (accept is None or accept(joints, assembly) is None)
-                if accepted:
-                    return joints, assembly
-                rank = (groups_ok, False)
-                if fallback is None or rank > fallback[0]:
-                    fallback = (rank, joints, assembly)
+                yield accepted, groups_ok, joints, assembly
+
+
+def _first_accepted(
+    robot: Robot,
+    configurations: Iterator[tuple[bool, bool, tuple[LegJoint, ...], Assembly]],
+    draws: int,
+    starts: int,
+) -> tuple[tuple[LegJoint, ...], Assembly, bool]:
+    """The first accepted of ``configurations`` (consumed up to it) and ``True``;
+    when none is, the first whose groups hold, else the first, and ``False``.
+    Raises :class:`AssemblyError` when there is none."""
+    fallback: tuple[bool, tuple[LegJoint, ...], Assembly] | None = None
+    for accepted, groups_ok, joints, assembly in configurations:
+        if accepted:
+            return joints, assembly, True
+        if fallback is None or (groups_ok and not fallback[0]):
+            fallback = (groups_ok, joints, assembly)
     if fallback is not None:
-        return fallback[1], fallback[2]
+        return fallback[1], fallback[2], False
     raise AssemblyError(
         f"{robot.name}: the loops did not close from {draws * starts} starts "
         f"(leg {robot.leg_chain}, G{robot.base_method}, P{robot.platform_method})"
     )
+
+
+def assemble(
+    robot: Robot,
+    row: SerRobLibRow,
+    codes: str,
+    dims: Dimensions,
+    *,
+    accept: Callable[[tuple[LegJoint, ...], Assembly], str | None] | None = None,
+    draws: int = 12,
+    starts: int = 3,
+) -> tuple[tuple[LegJoint, ...], Assembly]:
+    """The robot's leg (its constants bound) and a closed configuration of its legs:
+    the first of :func:`closed_configurations` that is accepted. When none is, the
+    best closed one is returned: groups right before ``accept`` satisfied, earliest
+    first. Raises :class:`AssemblyError` when no start closes.
+    """
+    found = closed_configurations(
+        robot, row, codes, dims, accept=accept, draws=draws, starts=starts
+    )
+    joints, assembly, _ = _first_accepted(robot, found, draws, starts)
+    return joints, assembly
 
 
 def _close_from_starts(
@@ -1056,18 +1090,44 @@ def assembly_document(
 # The library as designs
 
 
-def _regular(
-    robot: Robot, options: MobilityOptions
-) -> Callable[[tuple[LegJoint, ...], Assembly], str | None]:
-    """An ``accept`` for :func:`assemble` that rejects a configuration the numeric
-    core finds singular."""
+class _Regular:
+    """An ``accept`` for :func:`closed_configurations` that rejects a configuration
+    the numeric core finds singular; ``last`` keeps the mobility of the last
+    configuration it was asked about."""
 
-    def accept(joints: tuple[LegJoint, ...], assembly: Assembly) -> str | None:
-        document = assembly_document(robot, None, joints, assembly, "", assembly.dimensions)
-        found = analyze_mobility(load_design(document), options)
-        return "every closed configuration found is singular" if found.singular else None
+    def __init__(self, robot: Robot, options: MobilityOptions) -> None:
+        self.robot = robot
+        self.options = options
+        self.last: Mobility | None = None
 
-    return accept
+    def __call__(self, joints: tuple[LegJoint, ...], assembly: Assembly) -> str | None:
+        document = assembly_document(self.robot, None, joints, assembly, "", assembly.dimensions)
+        self.last = analyze_mobility(load_design(document), self.options)
+        return "every closed configuration found is singular" if self.last.singular else None
+
+
+#: accepted configurations tried beyond the first: for a platform with idle
+#: motions (another operation mode may move it more), and for an actuation that
+#: does not hold the platform at the first (a special configuration of it)
+RETRIES = 4
+
+#: one regular configuration: the leg joints, the assembly, the unactuated mobility
+_Configuration = tuple[tuple[LegJoint, ...], Assembly, Mobility]
+
+
+def _holds(document: dict[str, Any], options: MobilityOptions) -> bool:
+    """Whether holding the document's actuated joints holds its platform."""
+    found = analyze_mobility(load_design(document), options)
+    return bool(found.actuation["holds_end_effector"])
+
+
+def _regular_configurations(
+    found: Iterator[tuple[bool, bool, tuple[LegJoint, ...], Assembly]], check: _Regular
+) -> Iterator[_Configuration]:
+    """The accepted configurations of ``found`` (checked by ``check``), with their mobility."""
+    for accepted, _, joints, assembly in found:
+        if accepted and check.last is not None:
+            yield joints, assembly, check.last
 
 
 def robot_documents(
@@ -1078,8 +1138,20 @@ def robot_documents(
     options: MobilityOptions | None = None,
 ) -> Iterator[dict[str, Any]]:
     """One design document per actuation of ``robot`` (one, unactuated, when the
-    library lists none), its legs ``row``. Actuations with the same angle codes
-    share one assembly. Raises :class:`AssemblyError` when the legs do not close."""
+    library lists none), its legs ``row``. Raises :class:`AssemblyError` when the
+    legs do not close.
+
+    Actuations with the same angle codes share one regular closed configuration:
+    the first found, unless it leaves the platform idle motions (a DOF above the
+    DOM). The closed configurations of a robot may lie in several operation modes,
+    so then the first of the highest DOM among up to :data:`RETRIES` further
+    regular configurations of the same DOF is taken. Holding the actuators holds
+    the platform at a generic configuration of the mode when it does at any
+    regular one, so an actuation that does not hold at the shared configuration
+    is tried at those further ones of the same DOF and DOM, and assembled at the
+    first where it holds (at the shared one when it holds at none: the actuation
+    loses rank).
+    """
     dims = dims or Dimensions()
     opts = options or MobilityOptions()
     by_codes: dict[str, list[Actuation | None]] = {}
@@ -1087,10 +1159,56 @@ def robot_documents(
     for actuation in listed:
         codes = actuation.angles[0] if actuation is not None and actuation.angles else ""
         by_codes.setdefault(codes, []).append(actuation)
+    draws, starts = 12, 3
     for codes, group in by_codes.items():
-        joints, assembly = assemble(robot, row, codes, dims, accept=_regular(robot, opts))
+        check = _Regular(robot, opts)
+        found = closed_configurations(
+            robot, row, codes, dims, accept=check, draws=draws, starts=starts
+        )
+        joints, assembly, accepted = _first_accepted(robot, found, draws, starts)
+        base = check.last
+        rest = _regular_configurations(found, check)
+        tried: list[_Configuration] = []  # the further regular configurations, in order
+
+        def further(
+            k: int, rest: Iterator[_Configuration] = rest, tried: list[_Configuration] = tried
+        ) -> _Configuration | None:
+            while len(tried) <= k:
+                if (following := next(rest, None)) is None:
+                    return None
+                tried.append(following)
+            return tried[k]
+
+        if accepted and base is not None and base.dom is not None and base.dom < base.dof:
+            for k in range(RETRIES):
+                if (other := further(k)) is None:
+                    break
+                mobility = other[2]
+                if mobility.dof == base.dof and (mobility.dom or 0) > (base.dom or 0):
+                    joints, assembly, base = other
+                    if base.dom == base.dof:
+                        break
         for actuation in group:
-            yield assembly_document(robot, actuation, joints, assembly, codes, assembly.dimensions)
+            document = assembly_document(
+                robot, actuation, joints, assembly, codes, assembly.dimensions
+            )
+            if (
+                accepted
+                and base is not None
+                and actuation is not None
+                and not _holds(document, opts)
+            ):
+                for k in range(RETRIES):
+                    if (other := further(k)) is None:
+                        break
+                    j, a, mobility = other
+                    if a is assembly or (mobility.dof, mobility.dom) != (base.dof, base.dom):
+                        continue
+                    candidate = assembly_document(robot, actuation, j, a, codes, a.dimensions)
+                    if _holds(candidate, opts):
+                        document = candidate
+                        break
+            yield document
 
 
 #: One robot to build: the robot, its leg (``None`` when SerRobLib has none), its
