@@ -9,7 +9,9 @@ from SerRobLib, or their legs not closing), the designs stored, the seconds and
 designs per second of each database, and the agreement of the stored analyses
 with the library (:func:`catalog.io.parroblib.agreement`): motions equal, more or
 less than the folder's, joint groups held, and the actuation against the rank
-loss where the motions are equal. ``--sqlite-only`` skips PostgreSQL;
+loss where the motions are equal. ``--sqlite-only`` skips PostgreSQL; ``--keep
+DIR`` keeps each folder's SQLite catalogue there (``DIR/sym_3T3R.db``) for
+``manipcat report --parroblib``;
 ``--finite/--no-finite`` sets the import's finite check (the assembly's check of
 regularity keeps its own). Figures: docs/PARROBLIB.md.
 """
@@ -87,13 +89,19 @@ def main() -> None:
     parser.add_argument("paths", nargs="*", type=Path)
     parser.add_argument("--sqlite-only", action="store_true")
     parser.add_argument("--finite", action=argparse.BooleanOptionalAction, default=True)
+    parser.add_argument("--keep", type=Path, help="keep the SQLite catalogues in this folder")
     args = parser.parse_args()
     folders = args.paths or sorted(p for p in parroblib_dir().glob("sym_*") if p.is_dir())
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {sys.version.split()[0]}")
     bench = None if args.sqlite_only else _service_bench()
     for folder in folders:
         with tempfile.TemporaryDirectory() as scratch:
-            urls = {"SQLite": f"sqlite:///{Path(scratch) / 'parroblib.db'}"}
+            where = Path(scratch) / "parroblib.db"
+            if args.keep is not None:
+                args.keep.mkdir(parents=True, exist_ok=True)
+                where = args.keep / f"{folder.name}.db"
+                where.unlink(missing_ok=True)
+            urls = {"SQLite": f"sqlite:///{where}"}
             if bench is not None:
                 urls["PostgreSQL"] = bench.postgres_database()
             try:
