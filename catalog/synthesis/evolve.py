@@ -16,32 +16,30 @@ legs' codes and mutation of the genes:
   joint (where the requirement lets it move).
 
 Crossover takes the first joints of one parent's code and the rest of the
-other's. Every evaluation that meets the requirement is kept, one per topology
-class, as in the random search; a run is a function of the requirement, the
-seed and the number of evaluations.
+other's. Each generation also evaluates coupled variants of legs
+(:mod:`catalog.synthesis.sweep`): of the legs of the designs found valid, and,
+for a requirement of three translations, of legs that pass the leg screen of
+:mod:`catalog.synthesis.legs` (drawn as structure synthesis lists legs, or
+mutated from legs that passed it; screened by the executor, as the designs are
+evaluated). Every evaluation that meets the requirement
+is kept, one per topology class, as in the random search; a run is a function of
+the requirement, the seed and the number of evaluations.
 """
 
 from __future__ import annotations
 
-from collections import Counter, deque
+from collections import Counter
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from catalog.kinematics.motion import MobilityOptions
 from catalog.parallel import Executor
-from catalog.synthesis.coupled import (
-    BASE_METHODS,
-    PLATFORM_METHODS,
-    POSE_COORDINATES,
-    CouplingGenes,
-)
 from catalog.synthesis.genome import (
     DEFAULT_LEG_JOINTS,
     MAX_PRISMATIC,
     RADIUS,
-    TURNS,
     Genome,
     aligned_joint,
     allowed_types,
@@ -49,8 +47,10 @@ from catalog.synthesis.genome import (
     random_coupling,
     random_genome,
 )
+from catalog.synthesis.legs import draw_leg, screen_task, screens
 from catalog.synthesis.requirement import Requirement
 from catalog.synthesis.search import Evaluation, Run, SearchResult
+from catalog.synthesis.sweep import CouplingSweep, coupling_variants, leg_of
 from catalog.topology.serial_code import SerialCode, pair_options
 
 __all__ = ["GeneticOptions", "coupling_variants", "crossover", "genetic_search", "mutate"]
@@ -66,8 +66,10 @@ class GeneticOptions:
     of each kind of mutation, ``share`` the score added per other individual of the
     same topology class, ``immigrants`` the genomes drawn afresh each generation in
     place of bred ones (they keep the search looking where the population is not),
-    ``sweep`` the coupled variants of valid legs evaluated a generation besides the
-    children (:func:`coupling_variants`; 0: none)."""
+    ``sweep`` the coupled variants of legs evaluated a generation besides the
+    children (:func:`coupling_variants`; 0: none), ``screen`` the legs drawn a
+    generation for the leg screen (:func:`catalog.synthesis.legs.carries_translations`;
+    0: none), whose couplings are swept when they pass it."""
 
     population: int = 32
     tournament: int = 3
@@ -76,27 +78,8 @@ class GeneticOptions:
     mutation: float = 0.3
     share: float = 0.5
     immigrants: int = 8
-    sweep: int = 32
-
-
-def coupling_variants(genome: Genome, requirement: Requirement) -> list[Genome]:
-    """The leg of ``genome`` (its code, geometry seed and actuated joint) coupled in
-    every way the coupling genes allow: each base method, platform method and turn,
-    in that order (4 x 6 x 3 = 72 genomes). A leg that meets the requirement in one
-    placement often does in others, each another topology class: structure
-    synthesis lists a leg with several couplings."""
-    motion = requirement.motion if requirement.motion in POSE_COORDINATES else "3T3R"
-    return [
-        replace(
-            genome,
-            coupling=CouplingGenes(base=base, platform=platform, motion=motion, turn=turn),
-            aligned=False,
-            own_geometry=False,
-        )
-        for base in sorted(BASE_METHODS)
-        for platform in sorted(PLATFORM_METHODS)
-        for turn in TURNS
-    ]
+    sweep: int = 64
+    screen: int = 32
 
 
 def _parts(code: SerialCode) -> tuple[list[bool], list[Pair], set[int], set[int]]:
@@ -247,6 +230,34 @@ def crossover(rng: np.random.Generator, a: Genome, b: Genome, requirement: Requi
     )
 
 
+@dataclass
+class _Yields:
+    """The new topology classes that the bred genomes and the coupled variants have
+    found, and how many of each were evaluated: the sweep takes its full share of
+    a generation while it finds new classes at least as often as breeding does
+    (one new class in ten evaluations assumed of each before any is seen), a
+    quarter of it otherwise (a requirement whose coupled legs seldom meet it)."""
+
+    seen: set[str] = field(default_factory=set)
+    bred: list[int] = field(default_factory=lambda: [0, 0])
+    swept: list[int] = field(default_factory=lambda: [0, 0])
+
+    def count(self, scored: list[Evaluation], bred: int) -> None:
+        """Tally ``scored``, its first ``bred`` bred and the rest coupled variants."""
+        for k, e in enumerate(scored):
+            tally = self.bred if k < bred else self.swept
+            tally[1] += 1
+            if e.distance == 0.0 and e.topology_key and e.topology_key not in self.seen:
+                self.seen.add(e.topology_key)
+                tally[0] += 1
+
+    def sweep_pays(self) -> bool:
+        def rate(tally: list[int]) -> float:
+            return (tally[0] + 1) / (tally[1] + 10)
+
+        return rate(self.swept) >= rate(self.bred)
+
+
 def _tournament(rng: np.random.Generator, scores: list[float], size: int) -> int:
     """The index of the best (lowest score, then first) of ``size`` drawn at random."""
     drawn = [int(i) for i in rng.integers(0, len(scores), size)]
@@ -271,32 +282,43 @@ def genetic_search(
     ga = genetic or GeneticOptions()
     run = Run(requirement, evaluations, options, budget, progress, executor)
     rng = np.random.default_rng(seed)
-    swept: set[tuple[int, ...]] = set()
-    #: the coupled variants waiting, by the leg's number of joints
-    sweeps: dict[int, deque[Genome]] = {}
+    sweep = CouplingSweep(requirement)
+    screening = ga.screen > 0 and ga.sweep > 0 and screens(requirement)
+    passed: dict[int, list[Genome]] = {}  # the legs the screen passed, by prismatic joints
 
     def sweep_valid(scored: list[Evaluation]) -> None:
-        """Queue the coupled variants of each valid leg not swept yet."""
+        """Queue each valid leg for the sweep."""
         for e in scored:
-            code = e.genome.code
-            leg = (code.n, code.x0, code.x1, code.x2, code.x3, code.x4, e.genome.actuated)
-            if e.distance == 0.0 and leg not in swept:
-                swept.add(leg)
-                queue = sweeps.setdefault(code.n, deque())
-                queue.extend(coupling_variants(e.genome, requirement))
+            if e.distance == 0.0:
+                sweep.add(e.genome)
 
-    def next_variants(count: int) -> list[Genome]:
-        """``count`` variants (or those left), taken in turn from the legs of each
-        number of joints, fewest first, so that no leg length starves the others."""
-        taken: list[Genome] = []
-        while len(taken) < count and any(sweeps.values()):
-            for n in sorted(sweeps):
-                if sweeps[n] and len(taken) < count:
-                    taken.append(sweeps[n].popleft())
-        return taken
+    def screen_legs() -> None:
+        """Screen ``ga.screen`` legs (every other one a mutant of a leg passed before,
+        of the fewest prismatic joints, the others drawn as structure synthesis
+        lists legs) and queue those the screen passes: legs that pass lie near one
+        another (an intersection or a direction group apart)."""
+        drawn: dict[tuple[int, ...], Genome] = {}
+        for k in range(ga.screen):
+            if passed and k % 2:
+                parents = passed[min(passed)]
+                parent = parents[int(rng.integers(0, len(parents)))]
+                genome = mutate(rng, parent, requirement, ga.mutation)
+            else:
+                genome = draw_leg(rng, requirement)
+            if genome not in sweep:
+                drawn.setdefault(leg_of(genome), genome)
+        tasks = [(g.code, g.seed, requirement, g.actuated) for g in drawn.values()]
+        results = run.executor.map(screen_task, tasks)
+        for genome, ok in zip(drawn.values(), results, strict=True):
+            if ok:
+                code = genome.code
+                passed.setdefault(code.n - bin(code.x0).count("1"), []).append(genome)
+                sweep.add(genome)
 
+    yields = _Yields()
     first = [random_genome(rng, requirement) for _ in range(run.room(ga.population))]
     population = run.score_all(first)
+    yields.count(population, len(population))
     sweep_valid(population)
     generation = 0
     while not run.done() and population:
@@ -317,8 +339,12 @@ def genetic_search(
                 parent = crossover(rng, parent, other, requirement)
             bred.append(mutate(rng, parent, requirement, ga.mutation))
         bred += [random_genome(rng, requirement) for _ in range(room - len(bred))]
-        variants = next_variants(ga.sweep)
+        if screening:
+            screen_legs()
+        variants = sweep.take(ga.sweep if yields.sweep_pays() else ga.sweep // 4)
         scored = run.score_all(bred + variants, generation)
+        sweep.report(scored[len(bred) :])
+        yields.count(scored, len(bred))
         sweep_valid(scored)
         population = elite + scored[: len(bred)]
     return run.result

@@ -247,7 +247,10 @@ def _joint_types(rng: np.random.Generator, joints: int, types: frozenset[str]) -
 
 
 def grouped_code(
-    rng: np.random.Generator, joints: int, types: frozenset[str] = frozenset({"R", "P"})
+    rng: np.random.Generator,
+    joints: int,
+    types: frozenset[str] = frozenset({"R", "P"}),
+    revolute: list[bool] | None = None,
 ) -> SerialCode:
     """A serial code of ``joints`` joints whose axes fall into direction groups, as
     the legs of structure synthesis do (ParRobLib's ``Gelenkgruppen``): each axis
@@ -255,8 +258,10 @@ def grouped_code(
     :data:`GROUPS` (each two groups perpendicular, mostly, or in general
     directions; two consecutive revolute axes of two groups meet now and then);
     the members of one group that are not a run of consecutive joints are the
-    code's parallel set (x4)."""
-    revolute = _joint_types(rng, joints, types)
+    code's parallel set (x4). ``revolute`` gives the joint types (True for R)
+    instead of drawing them."""
+    if revolute is None:
+        revolute = _joint_types(rng, joints, types)
     labels = [0]
     for k in range(1, joints):
         two_p = not revolute[k] and not revolute[k - 1]  # no two consecutive parallel P
