@@ -325,6 +325,17 @@ def test_a_robot_is_assembled_in_the_operation_mode_where_its_platform_moves_mos
     assert mobility.actuation["holds_end_effector"] is True  # rank loss 0
 
 
+def test_the_mode_where_the_platform_moves_most_may_have_another_dof() -> None:
+    """P4PRRRR7G3P2 (3T1R): its first regular configuration has DOF 5 and moves the
+    platform along one line (1T0R, four idle motions); the next ones have DOF 4
+    and the Schoenflies motion the library lists, where it is assembled. The
+    library's rank loss 1 for A1 holds there too: the actuators do not hold it."""
+    [(_, document)] = documents("P4PRRRR7G3P2")
+    mobility = analysed(document)
+    assert (mobility.dof, mobility.dom, mobility.motion) == (4, 4, "3T1R")
+    assert mobility.actuation["holds_end_effector"] is False
+
+
 def test_the_same_robot_gives_the_same_bytes() -> None:
     first = documents("P3RRR1G1P1")
     again = documents("P3RRR1G1P1")

@@ -1145,7 +1145,8 @@ def robot_documents(
     the first found, unless it leaves the platform idle motions (a DOF above the
     DOM). The closed configurations of a robot may lie in several operation modes,
     so then the first of the highest DOM among up to :data:`RETRIES` further
-    regular configurations of the same DOF is taken. Holding the actuators holds
+    regular configurations is taken (the mode where the platform moves most,
+    whatever its DOF). Holding the actuators holds
     the platform at a generic configuration of the mode when it does at any
     regular one, so an actuation that does not hold at the shared configuration
     is tried at those further ones of the same DOF and DOM, and assembled at the
@@ -1184,7 +1185,7 @@ def robot_documents(
                 if (other := further(k)) is None:
                     break
                 mobility = other[2]
-                if mobility.dof == base.dof and (mobility.dom or 0) > (base.dom or 0):
+                if (mobility.dom or 0) > (base.dom or 0):
                     joints, assembly, base = other
                     if base.dom == base.dof:
                         break
