@@ -22,7 +22,7 @@ actuation:
 2. **The base and platform frames** of the legs follow the coupling methods
    ``G1``-``G10`` and ``P1``-``P10`` of the name (:func:`base_frames`,
    :func:`platform_frames`), with the radii and angles of :class:`Dimensions`.
-3. **Assembly.** The legs do not close by themselves: :func:`assemble` solves
+3. **Assembly.** The legs do not close by themselves: :func:`closed_configurations` solves
    the loop closure (each leg's last frame at its platform frame: the point and
    the joint axis) by damped minimum-norm Gauss-Newton over the legs' joint
    variables and the platform pose coordinates that the motion type allows (the
@@ -30,7 +30,10 @@ actuation:
    platform that may tilt is closed level first), from
    several starts drawn from a generator seeded by the robot's name. A
    configuration is kept when it closes and the numeric core finds it regular
-   (neither the joints' nor the end-effector's motion singular).
+   (neither the joints' nor the end-effector's motion singular); among the
+   regular ones found, the robot takes the operation mode where its platform
+   moves most, and each actuation a configuration where it holds the platform
+   when there is one (:func:`robot_documents`).
 
 :func:`robot_documents` yields the designs; :func:`agreement` checks a design
 against the library: the parallel-axis groups against ``Gelenkgruppen``, the
@@ -91,7 +94,6 @@ __all__ = [
     "Robot",
     "agreement",
     "agreement_report",
-    "assemble",
     "assembly_document",
     "base_frames",
     "build",
@@ -917,28 +919,6 @@ def _first_accepted(
         f"{robot.name}: the loops did not close from {draws * starts} starts "
         f"(leg {robot.leg_chain}, G{robot.base_method}, P{robot.platform_method})"
     )
-
-
-def assemble(
-    robot: Robot,
-    row: SerRobLibRow,
-    codes: str,
-    dims: Dimensions,
-    *,
-    accept: Callable[[tuple[LegJoint, ...], Assembly], str | None] | None = None,
-    draws: int = 12,
-    starts: int = 3,
-) -> tuple[tuple[LegJoint, ...], Assembly]:
-    """The robot's leg (its constants bound) and a closed configuration of its legs:
-    the first of :func:`closed_configurations` that is accepted. When none is, the
-    best closed one is returned: groups right before ``accept`` satisfied, earliest
-    first. Raises :class:`AssemblyError` when no start closes.
-    """
-    found = closed_configurations(
-        robot, row, codes, dims, accept=accept, draws=draws, starts=starts
-    )
-    joints, assembly, _ = _first_accepted(robot, found, draws, starts)
-    return joints, assembly
 
 
 def _close_from_starts(
