@@ -281,3 +281,11 @@ def test_code_decode_cli_prints_a_design_that_encodes_back():
 def test_non_serial_designs_have_no_code():
     design = parse_design({"name": "3-RRR", "notation": "3-RRR"})
     assert encode(design) is None
+
+
+def test_a_code_counts_its_prismatic_joints() -> None:
+    """x0 holds a 1 per revolute joint: 0b01110 of five joints is P-R-R-R-P."""
+    code = SerialCode(5, 0b01110, 0, 0, 0, 0)
+    assert code.types() == "PRRRP"
+    assert code.prismatic == 2
+    assert SerialCode(4, 0b1111, 0, 0, 0, 0).prismatic == 0

@@ -92,7 +92,7 @@ def test_legs_are_drawn_as_structure_synthesis_lists_them() -> None:
     assert legs[0] == legs[1]
     rng = np.random.default_rng(5)
     drawn = [draw_leg(rng, TRANSLATIONAL) for _ in range(300)]
-    prismatic = {g.code.n - bin(g.code.x0).count("1") for g in drawn}
+    prismatic = {g.code.prismatic for g in drawn}
     assert prismatic == {0, 1}
     assert {g.code.n for g in drawn} == {4, 5}
     assert all(g.actuated == 0 and g.coupling is None and g.legs == 3 for g in drawn)

@@ -25,7 +25,7 @@ from catalog.errors import CodeError
 from catalog.io.documents import load_design, read_designs
 from catalog.kinematics.motion import MobilityOptions
 from catalog.synthesis.coupled import CouplingGenes
-from catalog.synthesis.evolve import coupling_variants, crossover, genetic_search, mutate
+from catalog.synthesis.evolve import crossover, genetic_search, mutate
 from catalog.synthesis.genome import (
     MAX_PRISMATIC,
     Genome,
@@ -36,6 +36,7 @@ from catalog.synthesis.genome import (
 )
 from catalog.synthesis.requirement import describes, load_requirement, meets, read_requirement
 from catalog.synthesis.search import evaluate, random_search
+from catalog.synthesis.sweep import coupling_variants
 from catalog.topology.serial_code import SerialCode, decode
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -845,6 +845,10 @@ def _variants(robot: Robot, dims: Dimensions) -> list[Dimensions]:
     return [dims]
 
 
+#: the draws of a leg's constants and the starts of the closure for each
+DRAWS, STARTS = 12, 3
+
+
 def closed_configurations(
     robot: Robot,
     row: SerRobLibRow,
@@ -852,8 +856,8 @@ def closed_configurations(
     dims: Dimensions,
     *,
     accept: Callable[[tuple[LegJoint, ...], Assembly], str | None] | None = None,
-    draws: int = 12,
-    starts: int = 3,
+    draws: int = DRAWS,
+    starts: int = STARTS,
 ) -> Iterator[tuple[bool, bool, tuple[LegJoint, ...], Assembly]]:
     """Every closed configuration of the robot's legs the assembly finds, lazily, in
     the order tried: ``(accepted, groups held, leg joints, assembly)``.
@@ -899,10 +903,7 @@ def closed_configurations(
 
 
 def _first_accepted(
-    robot: Robot,
-    configurations: Iterator[tuple[bool, bool, tuple[LegJoint, ...], Assembly]],
-    draws: int,
-    starts: int,
+    robot: Robot, configurations: Iterator[tuple[bool, bool, tuple[LegJoint, ...], Assembly]]
 ) -> tuple[tuple[LegJoint, ...], Assembly, bool]:
     """The first accepted of ``configurations`` (consumed up to it) and ``True``;
     when none is, the first whose groups hold, else the first, and ``False``.
@@ -916,7 +917,7 @@ def _first_accepted(
     if fallback is not None:
         return fallback[1], fallback[2], False
     raise AssemblyError(
-        f"{robot.name}: the loops did not close from {draws * starts} starts "
+        f"{robot.name}: the loops did not close from {DRAWS * STARTS} starts "
         f"(leg {robot.leg_chain}, G{robot.base_method}, P{robot.platform_method})"
     )
 
@@ -1140,13 +1141,10 @@ def robot_documents(
     for actuation in listed:
         codes = actuation.angles[0] if actuation is not None and actuation.angles else ""
         by_codes.setdefault(codes, []).append(actuation)
-    draws, starts = 12, 3
     for codes, group in by_codes.items():
         check = _Regular(robot, opts)
-        found = closed_configurations(
-            robot, row, codes, dims, accept=check, draws=draws, starts=starts
-        )
-        joints, assembly, accepted = _first_accepted(robot, found, draws, starts)
+        found = closed_configurations(robot, row, codes, dims, accept=check)
+        joints, assembly, accepted = _first_accepted(robot, found)
         base = check.last
         rest = _regular_configurations(found, check)
         tried: list[_Configuration] = []  # the further regular configurations, in order

@@ -50,10 +50,10 @@ from catalog.synthesis.genome import (
 from catalog.synthesis.legs import draw_leg, screen_task, screens
 from catalog.synthesis.requirement import Requirement
 from catalog.synthesis.search import Evaluation, Run, SearchResult
-from catalog.synthesis.sweep import CouplingSweep, coupling_variants, leg_of
+from catalog.synthesis.sweep import CouplingSweep, leg_of
 from catalog.topology.serial_code import SerialCode, pair_options
 
-__all__ = ["GeneticOptions", "coupling_variants", "crossover", "genetic_search", "mutate"]
+__all__ = ["GeneticOptions", "crossover", "genetic_search", "mutate"]
 
 Pair = tuple[int, int]
 
@@ -67,9 +67,10 @@ class GeneticOptions:
     same topology class, ``immigrants`` the genomes drawn afresh each generation in
     place of bred ones (they keep the search looking where the population is not),
     ``sweep`` the coupled variants of legs evaluated a generation besides the
-    children (:func:`coupling_variants`; 0: none), ``screen`` the legs drawn a
-    generation for the leg screen (:func:`catalog.synthesis.legs.carries_translations`;
-    0: none), whose couplings are swept when they pass it."""
+    children (:func:`catalog.synthesis.sweep.coupling_variants`; 0: none),
+    ``screen`` the legs drawn a generation for the leg screen
+    (:func:`catalog.synthesis.legs.carries_translations`; 0: none), whose
+    couplings are swept when they pass it."""
 
     population: int = 32
     tournament: int = 3
@@ -238,18 +239,17 @@ class _Yields:
     (one new class in ten evaluations assumed of each before any is seen), a
     quarter of it otherwise (a requirement whose coupled legs seldom meet it)."""
 
-    seen: set[str] = field(default_factory=set)
     bred: list[int] = field(default_factory=lambda: [0, 0])
     swept: list[int] = field(default_factory=lambda: [0, 0])
 
-    def count(self, scored: list[Evaluation], bred: int) -> None:
-        """Tally ``scored``, its first ``bred`` bred and the rest coupled variants."""
+    def count(self, scored: list[Evaluation], bred: int, new: list[Evaluation]) -> None:
+        """Tally ``scored``, its first ``bred`` bred and the rest coupled variants;
+        ``new`` are those of them the run kept as the first of their class."""
+        first = {id(e) for e in new}
         for k, e in enumerate(scored):
             tally = self.bred if k < bred else self.swept
             tally[1] += 1
-            if e.distance == 0.0 and e.topology_key and e.topology_key not in self.seen:
-                self.seen.add(e.topology_key)
-                tally[0] += 1
+            tally[0] += id(e) in first
 
     def sweep_pays(self) -> bool:
         def rate(tally: list[int]) -> float:
@@ -311,14 +311,13 @@ def genetic_search(
         results = run.executor.map(screen_task, tasks)
         for genome, ok in zip(drawn.values(), results, strict=True):
             if ok:
-                code = genome.code
-                passed.setdefault(code.n - bin(code.x0).count("1"), []).append(genome)
+                passed.setdefault(genome.code.prismatic, []).append(genome)
                 sweep.add(genome)
 
     yields = _Yields()
     first = [random_genome(rng, requirement) for _ in range(run.room(ga.population))]
     population = run.score_all(first)
-    yields.count(population, len(population))
+    yields.count(population, len(population), run.result.found)
     sweep_valid(population)
     generation = 0
     while not run.done() and population:
@@ -342,9 +341,10 @@ def genetic_search(
         if screening:
             screen_legs()
         variants = sweep.take(ga.sweep if yields.sweep_pays() else ga.sweep // 4)
+        known = run.result.classes
         scored = run.score_all(bred + variants, generation)
         sweep.report(scored[len(bred) :])
-        yields.count(scored, len(bred))
+        yields.count(scored, len(bred), run.result.found[known:])
         sweep_valid(scored)
         population = elite + scored[: len(bred)]
     return run.result

@@ -115,8 +115,7 @@ class CouplingSweep:
             return
         self._seen.add(leg)
         code = genome.code
-        prismatic = code.n - bin(code.x0).count("1")
-        waiting = self._legs.setdefault((prismatic, code.n), [])
+        waiting = self._legs.setdefault((code.prismatic, code.n), [])
         waiting.append(_Leg(coupling_variants(genome, self.requirement)))
 
     def _rate(self, genome: Genome) -> float:

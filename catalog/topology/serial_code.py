@@ -75,6 +75,11 @@ class SerialCode:
     def types(self) -> str:
         return "".join("R" if self.is_revolute(i) else "P" for i in range(1, self.n + 1))
 
+    @property
+    def prismatic(self) -> int:
+        """How many of the joints are P."""
+        return self.n - bin(self.x0 & ((1 << self.n) - 1)).count("1")
+
     def intersects(self, i: int) -> bool:
         """Axis i (2..n) intersects axis i-1."""
         return bool(self.x1 >> (i - 2) & 1)
