@@ -40,7 +40,7 @@ def test_a_leg_that_translates_its_end_every_way_passes() -> None:
     base actuator carries one."""
     for seed in range(5):
         assert carries_translations(PRRR_PARALLEL, seed, TRANSLATIONAL, actuated=0)
-        assert screen_task((PRRR_PARALLEL, seed, TRANSLATIONAL, 0))
+        assert screen_task((PRRR_PARALLEL, seed, TRANSLATIONAL, 0, None))
 
 
 def test_a_leg_of_general_revolute_axes_does_not() -> None:

@@ -54,7 +54,8 @@ from catalog.io.parroblib import (
 )
 from catalog.kinematics.lie import exp_twist, rotation_onto
 from catalog.kinematics.linalg import damped_step
-from catalog.topology.serial_code import SerialCode, decode
+from catalog.synthesis.nature import LegAxes, drawn_axes
+from catalog.topology.serial_code import SerialCode
 
 __all__ = [
     "BASE_METHODS",
@@ -457,21 +458,6 @@ def design_size(genes: CouplingGenes, points: FloatArray) -> float:
     return genes.base_radius + genes.platform_radius + abs(genes.height) + span
 
 
-def _leg_axes(code: SerialCode, seed: int) -> tuple[list[str], FloatArray, FloatArray]:
-    """The drawn leg's joint types, unit directions and points ``(n, 3)`` (a P joint's
-    point the drawing's origin). Raises :class:`~catalog.errors.CodeError` for a code
-    that cannot be realised."""
-    leg = decode(code, seed=seed, verify=True)
-    types, directions, points = [], [], []
-    for joint in leg.joints:
-        assert joint.axis is not None
-        types.append(str(joint.type))
-        d = np.asarray(joint.axis.direction, dtype=np.float64)
-        directions.append(d / np.linalg.norm(d))
-        points.append(joint.axis.point if joint.axis.point is not None else (0.0, 0.0, 0.0))
-    return types, np.array(directions), np.array(points, dtype=np.float64)
-
-
 def _clean(v: FloatArray) -> list[float]:
     return [round(float(c), _DECIMALS) + 0.0 for c in v]
 
@@ -490,9 +476,11 @@ def coupled_document(
     legs: int = 3,
     actuated: int = 0,
     name: str | None = None,
+    axes: LegAxes | None = None,
 ) -> dict[str, Any]:
     """The design document (``manipcat/1``, ``legs:`` form) of ``legs`` copies of the
-    leg that ``code`` and ``seed`` draw, coupled by ``genes`` and closed.
+    leg that ``code`` and ``seed`` draw (or of ``axes``, the leg given explicitly,
+    whose code ``code`` is), coupled by ``genes`` and closed.
 
     Each leg goes onto its base frame (:func:`place_leg`); the closure
     (:func:`close_coupled`) is tried from :data:`STARTS` guesses drawn from
@@ -508,7 +496,7 @@ def coupled_document(
         raise CodeError(f"a coupled design has 2 to {len(_LEG_NAMES)} legs, not {legs}")
     if not 0 <= actuated < code.n:
         raise CodeError(f"joint {actuated} is not one of the leg's {code.n} joints (0-based)")
-    types, directions, points = _leg_axes(code, seed)
+    types, directions, points = (axes or drawn_axes(code, seed)).arrays()
     dims = genes.dimensions()
     bases = base_frames(genes.base, legs, dims)
     placed = [place_leg(directions, points, frame, genes.turn) for frame in bases]

@@ -13,7 +13,12 @@ legs' codes and mutation of the genes:
   making them parallel, perpendicular, intersecting or general);
 - a joint added or removed at the platform end, within the joints per leg;
 - the geometry drawn within the code (its seed), the leg's offset, the actuated
-  joint (where the requirement lets it move).
+  joint (where the requirement lets it move);
+- the leg's geometry moved, its axes then kept explicitly and its code read off
+  them (:mod:`catalog.synthesis.nature`): a joint's nature ``w`` stepped
+  continuously, the paper's channel from revolute to prismatic and back that
+  keeps the rest of the leg where it was, or the leg put at other joint values,
+  which keeps its characteristic constraints.
 
 Crossover takes the first joints of one parent's code and the rest of the
 other's. Each generation also evaluates coupled variants of legs
@@ -34,6 +39,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from catalog.errors import ManipcatError
 from catalog.kinematics.motion import MobilityOptions
 from catalog.parallel import Executor
 from catalog.synthesis.genome import (
@@ -48,6 +54,7 @@ from catalog.synthesis.genome import (
     random_genome,
 )
 from catalog.synthesis.legs import draw_leg, screen_task, screens
+from catalog.synthesis.nature import LegAxes, drawn_axes, moved, nature_step
 from catalog.synthesis.requirement import Requirement
 from catalog.synthesis.search import Evaluation, Run, SearchResult
 from catalog.synthesis.sweep import CouplingSweep, leg_of
@@ -70,7 +77,9 @@ class GeneticOptions:
     children (:func:`catalog.synthesis.sweep.coupling_variants`; 0: none),
     ``screen`` the legs drawn a generation for the leg screen
     (:func:`catalog.synthesis.legs.carries_translations`; 0: none), whose
-    couplings are swept when they pass it."""
+    couplings are swept when they pass it, ``move`` the chance that a mutation
+    moves the leg's geometry (a joint's nature stepped, or the leg put at other
+    joint values) in place of changing its code."""
 
     population: int = 32
     tournament: int = 3
@@ -81,6 +90,7 @@ class GeneticOptions:
     immigrants: int = 8
     sweep: int = 64
     screen: int = 32
+    move: float = 0.2
 
 
 def _parts(code: SerialCode) -> tuple[list[bool], list[Pair], set[int], set[int]]:
@@ -131,10 +141,52 @@ def _types_ok(revolute: list[bool], types: frozenset[str]) -> bool:
     )
 
 
+def _moved_leg(
+    rng: np.random.Generator, genome: Genome, requirement: Requirement
+) -> LegAxes | None:
+    """The genome's leg with its geometry moved, its relations kept where they are
+    characteristic (:mod:`catalog.synthesis.nature`): half the time one joint's
+    nature ``w`` stepped (a revolute axis moved off along its perpendicular from
+    the origin, prismatic past :data:`~catalog.synthesis.nature.FAR` reaches, or a
+    prismatic joint made a far revolute one), else the leg put at other joint
+    values (:data:`MOVE` radians, or reaches for a P joint, of spread). None when
+    the leg cannot be drawn, a joint's nature has no finite value, or the moved
+    leg has no complete code within the requirement's joint types."""
+    try:
+        axes = genome.axes or drawn_axes(genome.code, genome.seed)
+    except ManipcatError:
+        return None
+    if rng.random() < 0.5:
+        try:
+            moved_axes = nature_step(rng, axes, int(rng.integers(0, axes.n)))
+        except ValueError:  # a revolute axis through the leg frame's origin
+            return None
+    else:
+        spread = np.array([MOVE if t == "R" else MOVE * axes.reach() for t in axes.types])
+        moved_axes = moved(axes, rng.normal(0.0, 1.0, axes.n) * spread)
+    code = moved_axes.code()
+    if code is None or not _types_ok(
+        [t == "R" for t in moved_axes.types], allowed_types(requirement)
+    ):
+        return None
+    return moved_axes
+
+
+#: the spread of the joint values (radians) a leg is moved by in :func:`_moved_leg`
+MOVE = 0.5
+
+
 def mutate(
-    rng: np.random.Generator, genome: Genome, requirement: Requirement, rate: float
+    rng: np.random.Generator,
+    genome: Genome,
+    requirement: Requirement,
+    rate: float,
+    move: float = 0.0,
 ) -> Genome:
-    """``genome`` with each kind of mutation applied with chance ``rate`` (at least one)."""
+    """``genome`` with each kind of mutation applied with chance ``rate`` (at least
+    one); with chance ``move`` the leg's geometry is moved (:func:`_moved_leg`:
+    its axes kept explicitly, its code read off them) instead of its code
+    changed. A change of the code, or of the geometry seed, draws the leg again."""
     types = allowed_types(requirement)
     low, high = requirement.leg_joints or DEFAULT_LEG_JOINTS
     while True:
@@ -142,27 +194,29 @@ def mutate(
         seed, radius, actuated = genome.seed, genome.radius, genome.actuated
         aligned, joint = genome.aligned, genome.aligned_joint
         coupling, own = genome.coupling, genome.own_geometry
-        changed = False
-        if rng.random() < rate and len(types) > 1:
-            k = int(rng.integers(0, len(revolute)))
-            flipped = revolute.copy()
-            flipped[k] = not flipped[k]
-            if _types_ok(flipped, types):
-                revolute, changed = flipped, True
-        if rng.random() < rate and pairs:
-            k = int(rng.integers(0, len(pairs)))
-            options = pair_options(revolute[k], revolute[k + 1])
-            pairs[k] = options[int(rng.integers(0, len(options)))]
-            changed = True
-        if rng.random() < rate:
-            if len(revolute) < high and rng.random() < 0.5:
-                added = [*revolute, "R" in types]
-                if _types_ok(added, types):
-                    revolute, pairs, changed = added, [*pairs, (0, 2)], True
-            elif len(revolute) > low:
-                revolute, pairs, changed = revolute[:-1], pairs[:-1], True
-        if rng.random() < rate:
-            seed, changed = int(rng.integers(0, 2**31)), True
+        changed = drawn = False  # drawn: the leg's code or seed changed
+        axes = _moved_leg(rng, genome, requirement) if rng.random() < move else None
+        if axes is None:
+            if rng.random() < rate and len(types) > 1:
+                k = int(rng.integers(0, len(revolute)))
+                flipped = revolute.copy()
+                flipped[k] = not flipped[k]
+                if _types_ok(flipped, types):
+                    revolute, drawn = flipped, True
+            if rng.random() < rate and pairs:
+                k = int(rng.integers(0, len(pairs)))
+                options = pair_options(revolute[k], revolute[k + 1])
+                pairs[k] = options[int(rng.integers(0, len(options)))]
+                drawn = True
+            if rng.random() < rate:
+                if len(revolute) < high and rng.random() < 0.5:
+                    added = [*revolute, "R" in types]
+                    if _types_ok(added, types):
+                        revolute, pairs, drawn = added, [*pairs, (0, 2)], True
+                elif len(revolute) > low:
+                    revolute, pairs, drawn = revolute[:-1], pairs[:-1], True
+            if rng.random() < rate:
+                seed, drawn = int(rng.integers(0, 2**31)), True
         if rng.random() < rate:
             radius, changed = float(rng.uniform(*RADIUS)), True
         if rng.random() < rate and requirement.actuator_placement != "base":
@@ -181,30 +235,40 @@ def mutate(
             )
             changed = True
         if coupling is not None and rng.random() < rate:  # one coupling gene drawn again
-            drawn = random_coupling(rng, requirement)
-            gene = ("base", "platform", "turn")[int(rng.integers(0, 3))]
-            coupling = replace(coupling, **{gene: getattr(drawn, gene)})
+            gene = random_coupling(rng, requirement)
+            part = ("base", "platform", "turn")[int(rng.integers(0, 3))]
+            coupling = replace(coupling, **{part: getattr(gene, part)})
             changed = True
-        if rng.random() < rate:  # a concurrent set made, changed or undone
+        if axes is None and rng.random() < rate:  # a concurrent set made, changed or undone
             concurrent = {k for k in range(len(revolute)) if revolute[k] and rng.random() < 0.6}
-            changed = True
-        if rng.random() < rate:  # a parallel set made, changed or undone
+            drawn = True
+        if axes is None and rng.random() < rate:  # a parallel set made, changed or undone
             parallel = {k for k in range(len(revolute)) if rng.random() < 0.4}
-            changed = True
-        if changed:
+            drawn = True
+        if axes is not None:
+            code = axes.code()
+            assert code is not None  # _moved_leg checked it
+        elif drawn:
             code = _code(rng, revolute, pairs, concurrent, parallel)
-            return replace(
-                genome,
-                code=code,
-                seed=seed,
-                radius=radius,
-                actuated=min(actuated, code.n - 1),
-                aligned=aligned,
-                aligned_joint=min(joint, code.n - 1),
-                centred=bool(code.x3),
-                coupling=coupling,
-                own_geometry=own,
-            )
+        elif changed:
+            code, axes = genome.code, genome.axes
+            if own:
+                axes = None  # each leg drawn its own way from the code and the seed
+        else:
+            continue
+        return replace(
+            genome,
+            code=code,
+            seed=seed,
+            radius=radius,
+            actuated=min(actuated, code.n - 1),
+            aligned=aligned,
+            aligned_joint=min(joint, code.n - 1),
+            centred=bool(code.x3),
+            coupling=coupling,
+            own_geometry=own and axes is None,
+            axes=axes,
+        )
 
 
 def crossover(rng: np.random.Generator, a: Genome, b: Genome, requirement: Requirement) -> Genome:
@@ -225,6 +289,7 @@ def crossover(rng: np.random.Generator, a: Genome, b: Genome, requirement: Requi
     return replace(
         a,
         code=code,
+        axes=None,
         actuated=min(a.actuated, code.n - 1),
         aligned_joint=min(a.aligned_joint, code.n - 1),
         centred=bool(code.x3),
@@ -302,12 +367,12 @@ def genetic_search(
             if passed and k % 2:
                 parents = passed[min(passed)]
                 parent = parents[int(rng.integers(0, len(parents)))]
-                genome = mutate(rng, parent, requirement, ga.mutation)
+                genome = mutate(rng, parent, requirement, ga.mutation, ga.move)
             else:
                 genome = draw_leg(rng, requirement)
             if genome not in sweep:
                 drawn.setdefault(leg_of(genome), genome)
-        tasks = [(g.code, g.seed, requirement, g.actuated) for g in drawn.values()]
+        tasks = [(g.code, g.seed, requirement, g.actuated, g.axes) for g in drawn.values()]
         results = run.executor.map(screen_task, tasks)
         for genome, ok in zip(drawn.values(), results, strict=True):
             if ok:
@@ -336,7 +401,7 @@ def genetic_search(
             if rng.random() < ga.crossover:
                 other = population[_tournament(rng, shared, ga.tournament)].genome
                 parent = crossover(rng, parent, other, requirement)
-            bred.append(mutate(rng, parent, requirement, ga.mutation))
+            bred.append(mutate(rng, parent, requirement, ga.mutation, ga.move))
         bred += [random_genome(rng, requirement) for _ in range(room - len(bred))]
         if screening:
             screen_legs()

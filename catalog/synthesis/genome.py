@@ -32,8 +32,9 @@ from catalog.synthesis.coupled import (
     CouplingGenes,
     coupled_document,
 )
+from catalog.synthesis.nature import LegAxes, drawn_axes
 from catalog.synthesis.requirement import Requirement
-from catalog.topology.serial_code import SerialCode, decode, pair_options
+from catalog.topology.serial_code import SerialCode, pair_options
 
 __all__ = [
     "Genome",
@@ -78,7 +79,12 @@ class Genome:
     of legs drawn each its own way is not. ``centred`` moves
     the centre of the leg's concurrent set (x3 of the code) onto the symmetry axis,
     in place of the offset (every leg's set then meets at one point: spherical
-    legs give a spherical platform).
+    legs give a spherical platform). ``axes`` gives the leg's axes explicitly, in
+    the frame the code's drawing uses, in place of the draw from ``code`` and
+    ``seed`` (:mod:`catalog.synthesis.nature`: the leg a joint-nature step or a
+    move to another configuration left); ``code`` is then the code of those axes,
+    every leg has them (``own_geometry`` is off) and ``seed`` only seeds a
+    coupling's closure.
     """
 
     legs: int
@@ -91,6 +97,7 @@ class Genome:
     aligned_joint: int = 0
     coupling: CouplingGenes | None = None
     own_geometry: bool = False
+    axes: LegAxes | None = None
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -104,6 +111,7 @@ class Genome:
             "centred": self.centred,
             "coupling": None if self.coupling is None else self.coupling.as_dict(),
             "own_geometry": self.own_geometry,
+            "axes": None if self.axes is None else self.axes.as_dict(),
         }
 
 
@@ -115,14 +123,20 @@ def decode_genome(genome: Genome, name: str | None = None) -> dict[str, Any]:
     """
     if genome.coupling is not None:
         document = coupled_document(
-            genome.code, genome.seed, genome.coupling, genome.legs, genome.actuated, name
+            genome.code,
+            genome.seed,
+            genome.coupling,
+            genome.legs,
+            genome.actuated,
+            name,
+            axes=genome.axes,
         )
         document["metadata"] = {"synthesis": {"genome": genome.as_dict()}}
         return document
     code = genome.code
     label = f"({code.n}, {code.x0}, {code.x1}, {code.x2}, {code.x3}, {code.x4})"
     legs: list[dict[str, Any]]
-    if genome.own_geometry:
+    if genome.own_geometry and genome.axes is None:
         legs = [
             {"name": _LEG_NAMES[k], "joints": _leg_joints(genome, genome.seed + k, k)}
             for k in range(genome.legs)
@@ -136,7 +150,11 @@ def decode_genome(genome: Genome, name: str | None = None) -> dict[str, Any]:
                 "joints": _leg_joints(genome, genome.seed, 0),
             }
         ]
-        drawn = f"geometry drawn with seed {genome.seed}"
+        drawn = (
+            f"geometry drawn with seed {genome.seed}"
+            if genome.axes is None
+            else f"geometry drawn with seed {genome.seed}, then moved"
+        )
     return {
         "format": "manipcat/1",
         "name": name or f"{genome.legs}-{code.types()} {label} seed {genome.seed}",
@@ -159,14 +177,7 @@ def _leg_joints(genome: Genome, seed: int, k: int) -> list[dict[str, Any]]:
     """The joints of leg ``k`` (0-based) of ``genome``: the leg's geometry drawn with
     ``seed`` within the code, turned onto the axis or centred as the genome says,
     off the axis by the radius, then turned by ``k`` parts of a full turn about z."""
-    leg = decode(genome.code, seed=seed, verify=True)
-    directions = np.array([j.axis.direction for j in leg.joints if j.axis is not None])
-    points = np.array(
-        [
-            j.axis.point if j.axis is not None and j.axis.point is not None else (0.0, 0.0, 0.0)
-            for j in leg.joints
-        ]
-    )
+    types, directions, points = (genome.axes or drawn_axes(genome.code, seed)).arrays()
     if genome.aligned:
         turn = rotation_onto(directions[genome.aligned_joint], np.array([0.0, 0.0, 1.0]))
         directions, points = directions @ turn.T, points @ turn.T
@@ -184,12 +195,12 @@ def _leg_joints(genome: Genome, seed: int, k: int) -> list[dict[str, Any]]:
         about_z = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         directions, points = directions @ about_z.T, points @ about_z.T
     joints = []
-    for i, joint in enumerate(leg.joints):
+    for i, kind in enumerate(types):
         entry: dict[str, Any] = {
-            "type": str(joint.type),
+            "type": kind,
             "axis": {"direction": [round(float(c), 12) + 0.0 for c in directions[i]]},
         }
-        if joint.type == "R":
+        if kind == "R":
             entry["axis"]["point"] = [round(float(c), 12) + 0.0 for c in points[i]]
         if i == genome.actuated:
             entry["actuated"] = True

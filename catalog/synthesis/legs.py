@@ -34,6 +34,7 @@ from catalog.synthesis.genome import (
     allowed_types,
     grouped_code,
 )
+from catalog.synthesis.nature import LegAxes
 from catalog.synthesis.requirement import Requirement
 from catalog.topology.serial_code import SerialCode, decode
 
@@ -50,17 +51,22 @@ def screens(requirement: Requirement) -> bool:
 
 
 def carries_translations(
-    code: SerialCode, seed: int, requirement: Requirement, actuated: int | None = None
+    code: SerialCode,
+    seed: int,
+    requirement: Requirement,
+    actuated: int | None = None,
+    axes: LegAxes | None = None,
 ) -> bool:
     """Whether the leg that ``code`` and ``seed`` draw (as the genome draws it,
-    :func:`catalog.topology.serial_code.decode`) passes the screen for
+    :func:`catalog.topology.serial_code.decode`; or ``axes``, the leg given
+    explicitly) passes the screen for
     ``requirement``: at its drawn configuration its joint twists are independent,
     their span holds the three translations, its rank is at least the
     requirement's DOM, and (with ``actuated``, the 0-based actuated joint) the
     span of the other joints' twists does not hold them all. False for a code that
     cannot be drawn."""
     try:
-        leg = decode(code, seed=seed, verify=True)
+        leg = decode(code, seed=seed, verify=True) if axes is None else axes.design()
         mechanism = build_mechanism(leg)
     except ManipcatError:
         return False
@@ -79,11 +85,12 @@ def carries_translations(
     return linalg.rank(np.hstack([others, _TRANSLATIONS]), reference=1.0) > held
 
 
-def screen_task(task: tuple[SerialCode, int, Requirement, int | None]) -> bool:
-    """:func:`carries_translations` of ``(code, seed, requirement, actuated)``: a
-    module-level function of plain data, so that an executor's workers run it."""
-    code, seed, requirement, actuated = task
-    return carries_translations(code, seed, requirement, actuated)
+def screen_task(
+    task: tuple[SerialCode, int, Requirement, int | None, LegAxes | None],
+) -> bool:
+    """:func:`carries_translations` of ``(code, seed, requirement, actuated, axes)``:
+    a module-level function of plain data, so that an executor's workers run it."""
+    return carries_translations(*task)
 
 
 def draw_leg(rng: np.random.Generator, requirement: Requirement) -> Genome:
