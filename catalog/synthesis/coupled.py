@@ -52,7 +52,7 @@ from catalog.io.parroblib import (
     platform_frames,
     step_pose,
 )
-from catalog.kinematics.lie import exp_twist, rotation_onto
+from catalog.kinematics.lie import TwistParts, exp_parts, exp_twist, rotation_onto, twist_parts
 from catalog.kinematics.linalg import damped_step
 from catalog.synthesis.nature import LegAxes, drawn_axes
 from catalog.topology.serial_code import SerialCode
@@ -244,20 +244,29 @@ def _twists(types: Sequence[str], directions: FloatArray, points: FloatArray) ->
 
 
 def _moved_axes(
-    types: Sequence[str], directions: FloatArray, points: FloatArray, qs: FloatArray
+    types: Sequence[str],
+    directions: FloatArray,
+    points: FloatArray,
+    qs: FloatArray,
+    parts: TwistParts | None = None,
 ) -> tuple[FloatArray, FloatArray]:
-    """Every leg's axes at the joint values ``qs`` ``(legs, n)`` from the axes at
-    zero ``(legs, n, 3)``: axis k moved by ``exp(ξ1 q1) ... exp(ξ(k-1) q(k-1))``."""
-    legs, n = qs.shape
-    twists = _twists(types, directions, points)
-    T = np.tile(np.eye(4), (legs, 1, 1))
-    moved_d = np.empty_like(directions)
-    moved_p = np.empty_like(points)
+    """Every leg's axes at the joint values ``qs`` ``(..., legs, n)`` from the axes at
+    zero ``(legs, n, 3)``: axis k moved by ``exp(ξ1 q1) ... exp(ξ(k-1) q(k-1))``;
+    ``(..., legs, n, 3)`` each. ``parts``: :func:`~catalog.kinematics.lie.twist_parts`
+    of the axes' twists at zero (``(legs, n, 6)``), when the caller moves the same
+    axes many times."""
+    n = qs.shape[-1]
+    if parts is None:
+        parts = twist_parts(_twists(types, directions, points))
+    steps = exp_parts(parts, qs)  # (..., legs, n, 4, 4): every joint's motion at once
+    T = np.broadcast_to(np.eye(4), (*qs.shape[:-1], 4, 4))
+    moved_d = np.empty((*qs.shape, 3))
+    moved_p = np.empty((*qs.shape, 3))
     for k in range(n):
-        R = T[:, :3, :3]
-        moved_d[:, k] = np.einsum("lij,lj->li", R, directions[:, k])
-        moved_p[:, k] = np.einsum("lij,lj->li", R, points[:, k]) + T[:, :3, 3]
-        T = T @ exp_twist(twists[:, k], qs[:, k])
+        R = T[..., :3, :3]
+        moved_d[..., k, :] = np.einsum("...ij,...j->...i", R, directions[:, k])
+        moved_p[..., k, :] = np.einsum("...ij,...j->...i", R, points[:, k]) + T[..., :3, 3]
+        T = T @ steps[..., k, :, :]
     return moved_d, moved_p
 
 
@@ -279,8 +288,41 @@ def _residual_and_jacobian(
     position: FloatArray,
     rotation: FloatArray,
     pose: tuple[int, ...],
+    parts: TwistParts | None = None,
 ) -> tuple[FloatArray, FloatArray]:
-    """The closure residual and its Jacobian over the joint values and ``pose``.
+    """The closure residual and its Jacobian over the joint values and ``pose``, of
+    one configuration (:func:`_residuals_and_jacobians` of a batch of one)."""
+    r, J = _residuals_and_jacobians(
+        types,
+        directions,
+        points,
+        platform_points,
+        platform_directions,
+        qs[None],
+        position[None],
+        rotation[None],
+        pose,
+        parts,
+    )
+    return r[0], J[0]
+
+
+def _residuals_and_jacobians(
+    types: Sequence[str],
+    directions: FloatArray,
+    points: FloatArray,
+    platform_points: FloatArray,
+    platform_directions: FloatArray | None,
+    qs: FloatArray,
+    position: FloatArray,
+    rotation: FloatArray,
+    pose: tuple[int, ...],
+    parts: TwistParts | None = None,
+) -> tuple[FloatArray, FloatArray]:
+    """The closure residuals ``(B, m)`` and their Jacobians ``(B, m, legs n + len(pose))``
+    over the joint values and ``pose`` of ``B`` configurations of the same legs:
+    joint values ``qs`` ``(B, legs, n)``, platform centres ``position`` ``(B, 3)`` and
+    rotations ``rotation`` ``(B, 3, 3)`` (``parts`` as :func:`_moved_axes` takes them).
 
     Per leg, with its last axis ``(d, p)`` at ``qs`` and its coupling point ``c =
     position + rotation b``: ``(p - c) × d`` (its length the distance of ``c`` from
@@ -290,41 +332,46 @@ def _residual_and_jacobian(
     moves the last axis by its moved twist ``[ω; v]``: ``dp = ω × p + v``, ``dd = ω
     × d``.
     """
-    legs, n = qs.shape
+    B, legs, n = qs.shape
     per_leg = 3 if platform_directions is None else 6
-    moved_d, moved_p = _moved_axes(types, directions, points, qs)
-    twists = _twists(types, moved_d, moved_p)  # (legs, n, 6): the moved twists
+    moved_d, moved_p = _moved_axes(types, directions, points, qs, parts)
+    twists = _twists(types, moved_d, moved_p)  # (B, legs, n, 6): the moved twists
     omega, v = twists[..., :3], twists[..., 3:]
-    d, p = moved_d[:, -1], moved_p[:, -1]  # (legs, 3)
-    arm = platform_points @ rotation.T  # R b, (legs, 3)
-    c = position + arm
-    residual = np.zeros((legs, per_leg))
-    residual[:, :3] = cross(p - c, d)
-    blocks = np.zeros((legs, per_leg, legs, n))
-    dd = cross(omega, d[:, None])  # (legs, n, 3)
-    dp = cross(omega, p[:, None]) + v
-    point_rows = cross(dp, d[:, None]) + cross((p - c)[:, None], dd)
-    blocks[np.arange(legs), :3, np.arange(legs)] = point_rows.transpose(0, 2, 1)
-    pose_part = np.zeros((legs, per_leg, len(pose)))
+    d, p = moved_d[:, :, -1], moved_p[:, :, -1]  # (B, legs, 3)
+    arm = np.einsum("bij,lj->bli", rotation, platform_points)  # R b, (B, legs, 3)
+    c = position[:, None] + arm
+    residual = np.zeros((B, legs, per_leg))
+    residual[..., :3] = cross(p - c, d)
+    blocks = np.zeros((B, legs, per_leg, legs, n))
+    dd = cross(omega, d[:, :, None])  # (B, legs, n, 3)
+    dp = cross(omega, p[:, :, None]) + v
+    point_rows = cross(dp, d[:, :, None]) + cross((p - c)[:, :, None], dd)
+    each = np.arange(legs)
+    blocks[:, each, :3, each] = point_rows.transpose(1, 0, 3, 2)
+    pose_part = np.zeros((B, legs, per_leg, len(pose)))
     for col, coord in enumerate(pose):
         e = np.zeros(3)
         e[coord % 3] = 1.0
         dc = np.broadcast_to(e, arm.shape) if coord < 3 else cross(e, arm)
-        pose_part[:, :3, col] = -cross(dc, d)
+        pose_part[..., :3, col] = -cross(dc, d)
     if platform_directions is not None:
-        t = platform_directions @ rotation.T
-        residual[:, 3:] = cross(d, t)
-        direction_rows = cross(dd, t[:, None])
-        blocks[np.arange(legs), 3:, np.arange(legs)] = direction_rows.transpose(0, 2, 1)
+        t = np.einsum("bij,lj->bli", rotation, platform_directions)
+        residual[..., 3:] = cross(d, t)
+        direction_rows = cross(dd, t[:, :, None])
+        blocks[:, each, 3:, each] = direction_rows.transpose(1, 0, 3, 2)
         for col, coord in enumerate(pose):
             if coord >= 3:
                 e = np.zeros(3)
                 e[coord - 3] = 1.0
-                pose_part[:, 3:, col] = cross(d, cross(e, t))
+                pose_part[..., 3:, col] = cross(d, cross(e, t))
     J = np.concatenate(
-        [blocks.reshape(legs * per_leg, legs * n), pose_part.reshape(legs * per_leg, -1)], axis=1
+        [
+            blocks.reshape(B, legs * per_leg, legs * n),
+            pose_part.reshape(B, legs * per_leg, -1),
+        ],
+        axis=2,
     )
-    return residual.reshape(-1), J
+    return residual.reshape(B, -1), J
 
 
 def _solve(
@@ -338,36 +385,53 @@ def _solve(
     position: FloatArray,
     tol: float,
     iterations: int,
-) -> tuple[FloatArray, FloatArray, FloatArray, float]:
-    """Levenberg-Marquardt in its minimum-norm form from the guess: the step ``-J^T
-    (J J^T + mu I)^-1 r``, ``mu`` shrinking after a step that lowers ``|r|`` and
-    growing otherwise. Returns the last joint values, centre and rotation and the
-    largest residual component there, closed or not."""
-    rotation = np.eye(3)
-    damping = 1e-2
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Levenberg-Marquardt in its minimum-norm form from ``B`` guesses at once
+    (``qs`` ``(B, legs, n)``, ``position`` ``(B, 3)``, the rotations starting at the
+    identity), each on its own: the step ``-J^T (J J^T + mu I)^-1 r``, ``mu``
+    shrinking after a step that lowers ``|r|`` and growing otherwise, a guess left
+    once its residual is below ``tol``, its ``mu`` past 1e8 or after ``iterations``
+    steps. The guesses share every array operation (a batch costs little more than
+    one guess). Returns the last joint values ``(B, legs, n)``, centres ``(B, 3)``
+    and rotations ``(B, 3, 3)`` and the largest residual component ``(B,)`` there,
+    closed or not."""
+    count = len(qs)
+    rotation = np.tile(np.eye(3), (count, 1, 1))
+    damping = np.full(count, 1e-2)
+    parts = twist_parts(_twists(types, directions, points))
 
     def evaluate(q: FloatArray, x: FloatArray, R: FloatArray) -> tuple[FloatArray, FloatArray]:
-        return _residual_and_jacobian(
-            types, directions, points, platform_points, platform_directions, q, x, R, pose
+        return _residuals_and_jacobians(
+            types, directions, points, platform_points, platform_directions, q, x, R, pose, parts
         )
 
+    qs, position = qs.copy(), position.copy()
     r, J = evaluate(qs, position, rotation)
-    cost = float(r @ r)
+    cost = np.einsum("bi,bi->b", r, r)
+    going = np.ones(count, dtype=bool)
     for _ in range(iterations):
-        if float(np.max(np.abs(r))) < tol:
+        going &= np.max(np.abs(r), axis=1) >= tol
+        which = np.flatnonzero(going)
+        if not len(which):
             break
-        step = -damped_step(J, r, damping)
-        trial = step_pose(qs, position, rotation, step, pose)
-        r_new, J_new = evaluate(*trial)
-        new_cost = float(r_new @ r_new)
-        if new_cost < cost:
-            (qs, position, rotation), r, J, cost = trial, r_new, J_new, new_cost
-            damping = max(damping * 0.2, 1e-14)
-        else:
-            damping *= 10.0
-            if damping > 1e8:
-                break
-    return qs, position, rotation, float(np.max(np.abs(r)))
+        trials = [
+            step_pose(qs[b], position[b], rotation[b], -damped_step(J[b], r[b], damping[b]), pose)
+            for b in which
+        ]
+        q_new = np.stack([t[0] for t in trials])
+        x_new = np.stack([t[1] for t in trials])
+        R_new = np.stack([t[2] for t in trials])
+        r_new, J_new = evaluate(q_new, x_new, R_new)
+        new_cost = np.einsum("bi,bi->b", r_new, r_new)
+        better = new_cost < cost[which]
+        taken = which[better]
+        qs[taken], position[taken], rotation[taken] = q_new[better], x_new[better], R_new[better]
+        r[taken], J[taken], cost[taken] = r_new[better], J_new[better], new_cost[better]
+        damping[taken] = np.maximum(damping[taken] * 0.2, 1e-14)
+        worse = which[~better]
+        damping[worse] *= 10.0
+        going[worse[damping[worse] > 1e8]] = False
+    return qs, position, rotation, np.max(np.abs(r), axis=1)
 
 
 def close_coupled(
@@ -432,6 +496,37 @@ def _attempt(
     level: bool,
 ) -> Closure:
     """:func:`close_coupled`'s last configuration, closed or not (its residual says)."""
+    return _attempts(
+        types,
+        directions,
+        points,
+        platform_points,
+        platform_directions,
+        motion,
+        np.asarray(qs, dtype=np.float64)[None],
+        np.asarray(position, dtype=np.float64)[None],
+        tol=tol,
+        iterations=iterations,
+        level=level,
+    )[0]
+
+
+def _attempts(
+    types: Sequence[str],
+    directions: FloatArray,
+    points: FloatArray,
+    platform_points: FloatArray,
+    platform_directions: FloatArray | None,
+    motion: str,
+    qs: FloatArray,
+    positions: FloatArray,
+    *,
+    tol: float,
+    iterations: int,
+    level: bool,
+) -> list[Closure]:
+    """:func:`_attempt` from each of the guesses ``qs`` ``(B, legs, n)`` and
+    ``positions`` ``(B, 3)``, solved together (:func:`_solve`)."""
     pose = tuple(c for c in POSE_COORDINATES[motion] if not level or c < 3)
     d0 = np.asarray(directions, dtype=np.float64)
     p0 = np.asarray(points, dtype=np.float64)
@@ -443,12 +538,12 @@ def _attempt(
         None if platform_directions is None else np.asarray(platform_directions, np.float64),
         pose,
         np.asarray(qs, dtype=np.float64),
-        np.asarray(position, dtype=np.float64),
+        np.asarray(positions, dtype=np.float64),
         tol,
         iterations,
     )
     moved_d, moved_p = _moved_axes(types, d0, p0, q)
-    return Closure(moved_d, moved_p, q, x, R, err)
+    return [Closure(moved_d[b], moved_p[b], q[b], x[b], R[b], float(err[b])) for b in range(len(q))]
 
 
 def design_size(genes: CouplingGenes, points: FloatArray) -> float:
@@ -511,33 +606,40 @@ def coupled_document(
     spread = np.array([_SPREAD_R if t == "R" else _SPREAD_P * size for t in types])
     moving = [c for c in POSE_COORDINATES[genes.motion] if c < 3]
     rng = np.random.default_rng(seed)
-    closure: Closure | None = None
-    closest = math.inf
-    closed_at = -1
-    for start in range(STARTS):
+    guesses = []
+    for _ in range(STARTS):
         qs = rng.uniform(-1.0, 1.0, (legs, n)) * spread
         position = np.array([0.0, 0.0, genes.height])
         position[moving] += rng.normal(0.0, _SPREAD_POSITION * size, len(moving))
-        for level in (True, False) if _tilting(genes.motion) else (False,):
-            found = _attempt(
-                types,
-                leg_d,
-                leg_p,
-                platform_points,
-                platform_directions,
-                genes.motion,
-                qs,
-                position,
-                tol=tol,
-                iterations=ITERATIONS,
-                level=level,
-            )
-            closest = min(closest, found.residual)
-            if found.residual < tol:
-                closure, closed_at = found, start
-                break
-        if closure is not None:
+        guesses.append((qs, position))
+    # every start solved at once, a tilting platform's level closures first; the
+    # closure kept is the first closed in the order start by start, level first
+    found: dict[tuple[int, bool], Closure] = {}
+    wanted = list(range(STARTS))
+    for level in (True, False) if _tilting(genes.motion) else (False,):
+        if not wanted:
             break
+        attempts = _attempts(
+            types,
+            leg_d,
+            leg_p,
+            platform_points,
+            platform_directions,
+            genes.motion,
+            np.stack([guesses[s][0] for s in wanted]),
+            np.stack([guesses[s][1] for s in wanted]),
+            tol=tol,
+            iterations=ITERATIONS,
+            level=level,
+        )
+        found.update({(s, level): a for s, a in zip(wanted, attempts, strict=True)})
+        closed = [s for s, a in zip(wanted, attempts, strict=True) if a.residual < tol]
+        wanted = [s for s in wanted if s < closed[0]] if closed else wanted
+    order = sorted(found, key=lambda k: (k[0], not k[1]))
+    closest = min(a.residual for a in found.values())
+    chosen = next((k for k in order if found[k].residual < tol), None)
+    closure = None if chosen is None else found[chosen]
+    closed_at = -1 if chosen is None else chosen[0]
     label = f"({code.n}, {code.x0}, {code.x1}, {code.x2}, {code.x3}, {code.x4})"
     if closure is None:
         raise CodeError(

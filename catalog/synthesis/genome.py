@@ -131,7 +131,7 @@ def decode_genome(genome: Genome, name: str | None = None) -> dict[str, Any]:
             name,
             axes=genome.axes,
         )
-        document["metadata"] = {"synthesis": {"genome": genome.as_dict()}}
+        document["metadata"]["synthesis"]["genome"] = genome.as_dict()  # the closure's kept
         return document
     code = genome.code
     label = f"({code.n}, {code.x0}, {code.x1}, {code.x2}, {code.x3}, {code.x4})"
