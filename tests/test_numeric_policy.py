@@ -200,3 +200,21 @@ def test_a_levenberg_marquardt_step_is_defined_where_its_damping_is_too_small():
     J, r = rng.normal(size=(6, 9)), rng.normal(size=6)
     plain = J.T @ np.linalg.solve(J @ J.T + 1e-3 * np.eye(6), r)
     assert np.array_equal(linalg.damped_step(J, r, 1e-3), plain)
+
+
+def test_a_batch_of_levenberg_marquardt_steps_is_each_system_s_own_step():
+    """Stacked systems, each with its damping: every step is that of its system
+    alone, the singular one of the test above included (its fallback taken alone)."""
+    rng = np.random.default_rng(6)
+    J, r = rng.normal(size=(4, 6, 9)), rng.normal(size=(4, 6))
+    damping = np.array([1e-3, 1e-1, 1.0, 1e-6])
+    steps = linalg.damped_step(J, r, damping)
+    assert steps.shape == (4, 9)
+    for k in range(4):
+        np.testing.assert_allclose(steps[k], linalg.damped_step(J[k], r[k], damping[k]), rtol=1e-12)
+    M = np.zeros((2, 2, 2))
+    M[0] = [[1e4, 0.0], [1e4, 0.0]]
+    M[1] = [[1.0, 2.0], [0.0, 1.0]]
+    both = linalg.damped_step(M, np.ones((2, 2)), np.array([1e-14, 1e-3]))
+    np.testing.assert_allclose(both[0], [1e-4, 0.0], rtol=1e-9)
+    np.testing.assert_allclose(both[1], linalg.damped_step(M[1], np.ones(2), 1e-3), rtol=1e-12)

@@ -134,6 +134,33 @@ def test_the_closure_s_jacobian_is_the_derivative_of_its_residual() -> None:
         assert np.allclose((r_plus - r_minus) / (2 * h), J[:, col], atol=1e-7), col
 
 
+@pytest.mark.parametrize("iterations", [4, 30])
+def test_guesses_solved_together_close_as_each_does_alone(iterations: int) -> None:
+    """The closure from four guesses at once (one batch, each guess its own
+    Levenberg-Marquardt) ends where each guess alone ends: all still open after 4
+    steps, all closed after 30 (at most)."""
+    code = SerialCode(4, 13, 0, 2 | 2 << 2 | 2 << 4)
+    leg = decode(code, seed=3)
+    d = np.array([j.axis.direction for j in leg.joints if j.axis is not None])
+    p = np.array([j.axis.point or (0.0, 0.0, 0.0) for j in leg.joints if j.axis is not None])
+    genes = CouplingGenes(base=1, platform=1)
+    placed = [place_leg(d, p, frame) for frame in pl.base_frames(1, 3, genes.dimensions())]
+    D, P = np.stack([a for a, _ in placed]), np.stack([b for _, b in placed])
+    couplings = pl.platform_frames(1, 3, genes.dimensions())
+    rng = np.random.default_rng(2)
+    qs = rng.uniform(-np.pi, np.pi, (4, 3, 4))
+    positions = np.array([0.0, 0.0, genes.height]) + rng.normal(0.0, 0.1, (4, 3))
+    args = (code.types(), D, P, couplings[:, :3, 3], None, "3T0R")
+    steps = {"tol": 1e-10, "iterations": iterations, "level": False}
+    together = coupled._attempts(*args, qs, positions, **steps)
+    alone = [coupled._attempt(*args, qs[b], positions[b], **steps) for b in range(4)]
+    assert [a.residual < 1e-10 for a in alone] == [iterations == 30] * 4
+    for a, b in zip(together, alone, strict=True):
+        assert (a.residual < 1e-10) == (b.residual < 1e-10)
+        np.testing.assert_allclose(a.joint_values, b.joint_values, atol=1e-9)
+        np.testing.assert_allclose(a.platform_position, b.platform_position, atol=1e-9)
+
+
 def test_the_closed_legs_pass_through_their_platform_couplings() -> None:
     """Recomputed from the returned axes and platform pose: each leg's last axis
     passes within the tolerance of its coupling point and lies along its coupling

@@ -136,18 +136,31 @@ def solve_many(M: FloatArray, b: FloatArray) -> FloatArray:
     return x
 
 
-def damped_step(M: FloatArray, b: FloatArray, damping: float) -> FloatArray:
+def damped_step(M: FloatArray, b: FloatArray, damping: float | FloatArray) -> FloatArray:
     """Levenberg-Marquardt's minimum-norm step ``x = Mᵀ (M Mᵀ + μ I)⁻¹ b`` for ``M``
-    ``(r, c)``, ``b`` ``(r,)``, with ``μ = damping``; returns ``(c,)``. Where ``M Mᵀ +
-    damping I`` is singular in floating point (a damping too small for the scale of
-    ``M``), ``μ`` is raised to the rank threshold's damping of :func:`solve_many`,
-    so that the step is always defined."""
+    ``(..., r, c)``, ``b`` ``(..., r)``, with ``μ = damping`` (a number, or ``(...)``
+    one per system); returns ``(..., c)``. Where ``M Mᵀ + damping I`` is singular in
+    floating point (a damping too small for the scale of ``M``), ``μ`` is raised to
+    the rank threshold's damping of :func:`solve_many`, so that the step is always
+    defined."""
+    if M.ndim > 2:  # a batch: each system as one alone, the solves shared
+        each = np.broadcast_to(np.asarray(damping, dtype=np.float64), M.shape[:-2])
+        grams = M @ np.swapaxes(M, -1, -2)
+        eye = np.eye(grams.shape[-1])
+        try:
+            y = np.linalg.solve(grams + each[..., None, None] * eye, b[..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            return np.stack(
+                [damped_step(M[k], b[k], float(each[k])) for k in np.ndindex(M.shape[:-2])]
+            ).reshape(*M.shape[:-2], M.shape[-1])
+        steps: FloatArray = np.einsum("...ri,...r->...i", M, y)
+        return steps
     gram = M @ M.T
     rows = len(gram)
     try:
         y = np.linalg.solve(gram + damping * np.eye(rows), b)
     except np.linalg.LinAlgError:
-        mu = max(damping, RANK_RTOL**2 * float(np.trace(gram)), _FLOOR)
-        y = np.linalg.solve(gram + mu * np.eye(rows), b)
+        raised = max(float(damping), RANK_RTOL**2 * float(np.trace(gram)), _FLOOR)
+        y = np.linalg.solve(gram + raised * np.eye(rows), b)
     x: FloatArray = M.T @ y
     return x

@@ -414,9 +414,10 @@ def _solve(
         which = np.flatnonzero(going)
         if not len(which):
             break
+        steps = -damped_step(J[which], r[which], damping[which])
         trials = [
-            step_pose(qs[b], position[b], rotation[b], -damped_step(J[b], r[b], damping[b]), pose)
-            for b in which
+            step_pose(qs[b], position[b], rotation[b], step, pose)
+            for b, step in zip(which, steps, strict=True)
         ]
         q_new = np.stack([t[0] for t in trials])
         x_new = np.stack([t[1] for t in trials])

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -136,10 +137,13 @@ class LegAxes:
         }
 
 
+@lru_cache(maxsize=4096)
 def drawn_axes(code: SerialCode, seed: int) -> LegAxes:
     """The leg that ``code`` and ``seed`` draw (:func:`catalog.topology.serial_code.decode`).
 
     Raises :class:`~catalog.errors.CodeError` for a code that cannot be realised.
+    Remembered per process (the legs are immutable): a search couples one drawn leg
+    many ways, and the draw checks its relations against the code each time.
     """
     leg = decode(code, seed=seed, verify=True)
     types, directions, points = [], [], []
