@@ -137,7 +137,8 @@ def test_the_closure_s_jacobian_is_the_derivative_of_its_residual() -> None:
 @pytest.mark.parametrize("iterations", [4, 30])
 def test_guesses_solved_together_close_as_each_does_alone(iterations: int) -> None:
     """The closure from four guesses at once (one batch, each guess its own
-    Levenberg-Marquardt) ends where each guess alone ends: all still open after 4
+    Levenberg-Marquardt) ends where each guess alone ends, to the bit (so that a
+    design does not depend on the batch it was closed in): all still open after 4
     steps, all closed after 30 (at most)."""
     code = SerialCode(4, 13, 0, 2 | 2 << 2 | 2 << 4)
     leg = decode(code, seed=3)
@@ -152,13 +153,15 @@ def test_guesses_solved_together_close_as_each_does_alone(iterations: int) -> No
     positions = np.array([0.0, 0.0, genes.height]) + rng.normal(0.0, 0.1, (4, 3))
     args = (code.types(), D, P, couplings[:, :3, 3], None, "3T0R")
     steps = {"tol": 1e-10, "iterations": iterations, "level": False}
-    together = coupled._attempts(*args, qs, positions, **steps)
+    each = [np.stack([a] * 4) for a in (D, P, couplings[:, :3, 3])]
+    together = coupled._attempts(code.types(), *each, None, "3T0R", qs, positions, **steps)
     alone = [coupled._attempt(*args, qs[b], positions[b], **steps) for b in range(4)]
     assert [a.residual < 1e-10 for a in alone] == [iterations == 30] * 4
     for a, b in zip(together, alone, strict=True):
-        assert (a.residual < 1e-10) == (b.residual < 1e-10)
-        np.testing.assert_allclose(a.joint_values, b.joint_values, atol=1e-9)
-        np.testing.assert_allclose(a.platform_position, b.platform_position, atol=1e-9)
+        assert a.residual == b.residual
+        assert np.array_equal(a.joint_values, b.joint_values)
+        assert np.array_equal(a.platform_position, b.platform_position)
+        assert np.array_equal(a.platform_rotation, b.platform_rotation)
 
 
 def test_the_closed_legs_pass_through_their_platform_couplings() -> None:

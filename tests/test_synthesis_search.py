@@ -35,7 +35,7 @@ from catalog.synthesis.genome import (
     random_genome,
 )
 from catalog.synthesis.requirement import describes, load_requirement, meets, read_requirement
-from catalog.synthesis.search import evaluate, random_search
+from catalog.synthesis.search import evaluate, evaluate_batch, random_search
 from catalog.synthesis.sweep import coupling_variants
 from catalog.topology.serial_code import SerialCode, decode
 
@@ -356,3 +356,27 @@ def test_a_valid_leg_swept_over_its_couplings_gives_several_classes() -> None:
     assert len(valid) >= 4
     assert len({e.topology_key for e in valid}) == len(valid)
     assert evaluate(leg, TRANSLATIONAL).topology_key not in {e.topology_key for e in valid}
+
+
+def test_a_batch_evaluates_each_genome_as_it_is_evaluated_alone() -> None:
+    """The batch path (the coupled variants' loops closed in shared arrays, several
+    shapes and uncoupled genomes mixed in) gives every genome its own evaluation:
+    the same document to the byte, the same distance and topology key."""
+    rng = np.random.default_rng(11)
+    genomes = [random_genome(rng, TRANSLATIONAL) for _ in range(6)]
+    leg = Genome(legs=3, code=PRRR_PARALLEL, seed=0, radius=0.5)
+    on_cone = CouplingGenes(base=4, platform=7, motion="3T0R")  # valid (ParRobLib's G4P7)
+    genomes += [leg, replace(leg, coupling=on_cone), *coupling_variants(leg, TRANSLATIONAL)[:10]]
+    genomes += coupling_variants(genomes[0], TRANSLATIONAL)[20:26]
+    together = evaluate_batch(genomes, TRANSLATIONAL)
+    alone = [evaluate(g, TRANSLATIONAL) for g in genomes]
+    assert len(together) == len(genomes)
+    assert alone[6].distance == alone[7].distance == 0.0  # valid designs among them
+    assert any(e.problem and "do not reach" in e.problem for e in alone)  # and unclosed
+    for a, b in zip(together, alone, strict=True):
+        assert json.dumps(a.document) == json.dumps(b.document)
+        assert (a.distance, a.topology_key, a.problem) == (b.distance, b.topology_key, b.problem)
+    assert [e.genome for e in reversed(evaluate_batch(genomes[::-1], TRANSLATIONAL))] == genomes
+    assert [e.distance for e in evaluate_batch(genomes[::-1], TRANSLATIONAL)][::-1] == [
+        e.distance for e in alone
+    ]

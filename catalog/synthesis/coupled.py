@@ -72,6 +72,7 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
 
 #: the base coupling methods: the leg's first axis vertical (G1), tangential in the
 #: base plane (G2), radial (G3), on a cone tilted by ``base_tilt`` (G4)
@@ -251,10 +252,10 @@ def _moved_axes(
     parts: TwistParts | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Every leg's axes at the joint values ``qs`` ``(..., legs, n)`` from the axes at
-    zero ``(legs, n, 3)``: axis k moved by ``exp(ξ1 q1) ... exp(ξ(k-1) q(k-1))``;
-    ``(..., legs, n, 3)`` each. ``parts``: :func:`~catalog.kinematics.lie.twist_parts`
-    of the axes' twists at zero (``(legs, n, 6)``), when the caller moves the same
-    axes many times."""
+    zero (``(..., legs, n, 3)``, or ``(legs, n, 3)`` for all): axis k moved by
+    ``exp(ξ1 q1) ... exp(ξ(k-1) q(k-1))``; ``(..., legs, n, 3)`` each. ``parts``:
+    :func:`~catalog.kinematics.lie.twist_parts` of the axes' twists at zero, when
+    the caller moves the same axes many times."""
     n = qs.shape[-1]
     if parts is None:
         parts = twist_parts(_twists(types, directions, points))
@@ -264,8 +265,8 @@ def _moved_axes(
     moved_p = np.empty((*qs.shape, 3))
     for k in range(n):
         R = T[..., :3, :3]
-        moved_d[..., k, :] = np.einsum("...ij,...j->...i", R, directions[:, k])
-        moved_p[..., k, :] = np.einsum("...ij,...j->...i", R, points[:, k]) + T[..., :3, 3]
+        moved_d[..., k, :] = np.einsum("...ij,...j->...i", R, directions[..., k, :])
+        moved_p[..., k, :] = np.einsum("...ij,...j->...i", R, points[..., k, :]) + T[..., :3, 3]
         T = T @ steps[..., k, :, :]
     return moved_d, moved_p
 
@@ -294,10 +295,10 @@ def _residual_and_jacobian(
     one configuration (:func:`_residuals_and_jacobians` of a batch of one)."""
     r, J = _residuals_and_jacobians(
         types,
-        directions,
-        points,
-        platform_points,
-        platform_directions,
+        directions[None],
+        points[None],
+        platform_points[None],
+        None if platform_directions is None else platform_directions[None],
         qs[None],
         position[None],
         rotation[None],
@@ -320,9 +321,12 @@ def _residuals_and_jacobians(
     parts: TwistParts | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """The closure residuals ``(B, m)`` and their Jacobians ``(B, m, legs n + len(pose))``
-    over the joint values and ``pose`` of ``B`` configurations of the same legs:
-    joint values ``qs`` ``(B, legs, n)``, platform centres ``position`` ``(B, 3)`` and
-    rotations ``rotation`` ``(B, 3, 3)`` (``parts`` as :func:`_moved_axes` takes them).
+    over the joint values and ``pose`` of ``B`` configurations, each of its own legs
+    of one shape: axes at zero ``directions``, ``points`` ``(B, legs, n, 3)``,
+    couplings ``platform_points`` and ``platform_directions`` ``(B, legs, 3)``, joint
+    values ``qs`` ``(B, legs, n)``, platform centres ``position`` ``(B, 3)`` and
+    rotations ``rotation`` ``(B, 3, 3)`` (``parts`` as :func:`_moved_axes` takes them,
+    ``(B, legs, n)``).
 
     Per leg, with its last axis ``(d, p)`` at ``qs`` and its coupling point ``c =
     position + rotation b``: ``(p - c) × d`` (its length the distance of ``c`` from
@@ -338,7 +342,7 @@ def _residuals_and_jacobians(
     twists = _twists(types, moved_d, moved_p)  # (B, legs, n, 6): the moved twists
     omega, v = twists[..., :3], twists[..., 3:]
     d, p = moved_d[:, :, -1], moved_p[:, :, -1]  # (B, legs, 3)
-    arm = np.einsum("bij,lj->bli", rotation, platform_points)  # R b, (B, legs, 3)
+    arm = np.einsum("bij,blj->bli", rotation, platform_points)  # R b, (B, legs, 3)
     c = position[:, None] + arm
     residual = np.zeros((B, legs, per_leg))
     residual[..., :3] = cross(p - c, d)
@@ -355,7 +359,7 @@ def _residuals_and_jacobians(
         dc = np.broadcast_to(e, arm.shape) if coord < 3 else cross(e, arm)
         pose_part[..., :3, col] = -cross(dc, d)
     if platform_directions is not None:
-        t = np.einsum("bij,lj->bli", rotation, platform_directions)
+        t = np.einsum("bij,blj->bli", rotation, platform_directions)
         residual[..., 3:] = cross(d, t)
         direction_rows = cross(dd, t[:, :, None])
         blocks[:, each, 3:, each] = direction_rows.transpose(1, 0, 3, 2)
@@ -383,30 +387,41 @@ def _solve(
     pose: tuple[int, ...],
     qs: FloatArray,
     position: FloatArray,
-    tol: float,
+    tol: float | FloatArray,
     iterations: int,
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Levenberg-Marquardt in its minimum-norm form from ``B`` guesses at once
-    (``qs`` ``(B, legs, n)``, ``position`` ``(B, 3)``, the rotations starting at the
-    identity), each on its own: the step ``-J^T (J J^T + mu I)^-1 r``, ``mu``
-    shrinking after a step that lowers ``|r|`` and growing otherwise, a guess left
-    once its residual is below ``tol``, its ``mu`` past 1e8 or after ``iterations``
-    steps. The guesses share every array operation (a batch costs little more than
-    one guess). Returns the last joint values ``(B, legs, n)``, centres ``(B, 3)``
-    and rotations ``(B, 3, 3)`` and the largest residual component ``(B,)`` there,
-    closed or not."""
+    """Levenberg-Marquardt in its minimum-norm form from ``B`` guesses at once, each
+    of its own legs (the arrays of :func:`_residuals_and_jacobians`; the rotations
+    start at the identity), each on its own: the step ``-J^T (J J^T + mu I)^-1 r``,
+    ``mu`` shrinking after a step that lowers ``|r|`` and growing otherwise, a guess
+    left once its residual is below its ``tol`` (a number or ``(B,)``), its ``mu``
+    past 1e8 or after ``iterations`` steps. The guesses share every array operation
+    (a batch costs little more than one guess) and none depends on another. Returns
+    the last joint values ``(B, legs, n)``, centres ``(B, 3)`` and rotations ``(B, 3,
+    3)`` and the largest residual component ``(B,)`` there, closed or not."""
     count = len(qs)
     rotation = np.tile(np.eye(3), (count, 1, 1))
     damping = np.full(count, 1e-2)
     parts = twist_parts(_twists(types, directions, points))
 
-    def evaluate(q: FloatArray, x: FloatArray, R: FloatArray) -> tuple[FloatArray, FloatArray]:
+    def evaluate(
+        b: IntArray, q: FloatArray, x: FloatArray, R: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
         return _residuals_and_jacobians(
-            types, directions, points, platform_points, platform_directions, q, x, R, pose, parts
+            types,
+            directions[b],
+            points[b],
+            platform_points[b],
+            None if platform_directions is None else platform_directions[b],
+            q,
+            x,
+            R,
+            pose,
+            parts.take(b),
         )
 
     qs, position = qs.copy(), position.copy()
-    r, J = evaluate(qs, position, rotation)
+    r, J = evaluate(np.arange(count), qs, position, rotation)
     cost = np.einsum("bi,bi->b", r, r)
     going = np.ones(count, dtype=bool)
     for _ in range(iterations):
@@ -422,7 +437,7 @@ def _solve(
         q_new = np.stack([t[0] for t in trials])
         x_new = np.stack([t[1] for t in trials])
         R_new = np.stack([t[2] for t in trials])
-        r_new, J_new = evaluate(q_new, x_new, R_new)
+        r_new, J_new = evaluate(which, q_new, x_new, R_new)
         new_cost = np.einsum("bi,bi->b", r_new, r_new)
         better = new_cost < cost[which]
         taken = which[better]
@@ -497,12 +512,16 @@ def _attempt(
     level: bool,
 ) -> Closure:
     """:func:`close_coupled`'s last configuration, closed or not (its residual says)."""
+
+    def one(a: FloatArray | None) -> FloatArray | None:
+        return None if a is None else np.asarray(a, dtype=np.float64)[None]
+
     return _attempts(
         types,
-        directions,
-        points,
-        platform_points,
-        platform_directions,
+        np.asarray(directions, dtype=np.float64)[None],
+        np.asarray(points, dtype=np.float64)[None],
+        np.asarray(platform_points, dtype=np.float64)[None],
+        one(platform_directions),
         motion,
         np.asarray(qs, dtype=np.float64)[None],
         np.asarray(position, dtype=np.float64)[None],
@@ -522,28 +541,28 @@ def _attempts(
     qs: FloatArray,
     positions: FloatArray,
     *,
-    tol: float,
+    tol: float | FloatArray,
     iterations: int,
     level: bool,
 ) -> list[Closure]:
-    """:func:`_attempt` from each of the guesses ``qs`` ``(B, legs, n)`` and
-    ``positions`` ``(B, 3)``, solved together (:func:`_solve`)."""
+    """:func:`_attempt` of ``B`` closures solved together (:func:`_solve`), each of
+    its own legs: ``directions``, ``points`` ``(B, legs, n, 3)``, ``platform_points``,
+    ``platform_directions`` ``(B, legs, 3)``, guesses ``qs`` ``(B, legs, n)`` and
+    ``positions`` ``(B, 3)``, ``tol`` a number or ``(B,)``."""
     pose = tuple(c for c in POSE_COORDINATES[motion] if not level or c < 3)
-    d0 = np.asarray(directions, dtype=np.float64)
-    p0 = np.asarray(points, dtype=np.float64)
     q, x, R, err = _solve(
         types,
-        d0,
-        p0,
-        np.asarray(platform_points, dtype=np.float64),
-        None if platform_directions is None else np.asarray(platform_directions, np.float64),
+        directions,
+        points,
+        platform_points,
+        platform_directions,
         pose,
-        np.asarray(qs, dtype=np.float64),
-        np.asarray(positions, dtype=np.float64),
+        qs,
+        positions,
         tol,
         iterations,
     )
-    moved_d, moved_p = _moved_axes(types, d0, p0, q)
+    moved_d, moved_p = _moved_axes(types, directions, points, q)
     return [Closure(moved_d[b], moved_p[b], q[b], x[b], R[b], float(err[b])) for b in range(len(q))]
 
 
@@ -565,6 +584,163 @@ def _tilting(motion: str) -> bool:
     return sum(c >= 3 for c in coords) >= 2 and any(c < 3 for c in coords)
 
 
+@dataclass(frozen=True)
+class CouplingProblem:
+    """The loop closure of one coupled design, set up: ``legs`` copies of a leg of
+    joint ``types`` placed on their base frames, ``directions`` and ``points``
+    ``(legs, n, 3)``; the couplings ``platform_points`` ``(legs, 3)`` and
+    ``platform_directions`` ``(legs, 3)`` (None: the point only); the
+    :data:`STARTS` guesses ``guess_q`` ``(STARTS, legs, n)`` and ``guess_x``
+    ``(STARTS, 3)``; the tolerance ``tol`` (metres); and what the document says of
+    it (``code``, ``seed``, ``genes``, ``actuated``)."""
+
+    code: SerialCode
+    seed: int
+    genes: CouplingGenes
+    actuated: int
+    types: tuple[str, ...]
+    directions: FloatArray
+    points: FloatArray
+    platform_points: FloatArray
+    platform_directions: FloatArray | None
+    guess_q: FloatArray
+    guess_x: FloatArray
+    tol: float
+
+    @property
+    def legs(self) -> int:
+        return len(self.directions)
+
+    def shape(self) -> tuple[object, ...]:
+        """What problems solved in one batch share: joint types, legs, whether the
+        couplings have directions, and the motion."""
+        return (self.types, self.legs, self.platform_directions is None, self.genes.motion)
+
+
+def coupling_problem(
+    code: SerialCode,
+    seed: int,
+    genes: CouplingGenes,
+    legs: int = 3,
+    actuated: int = 0,
+    axes: LegAxes | None = None,
+) -> CouplingProblem:
+    """The closure of ``legs`` copies of the leg that ``code`` and ``seed`` draw (or
+    of ``axes``), coupled by ``genes`` (see :func:`coupled_document`), set up.
+    Raises :class:`~catalog.errors.CodeError` for a code that cannot be realised or
+    an actuated joint the leg does not have."""
+    if legs < 2 or legs > len(_LEG_NAMES):
+        raise CodeError(f"a coupled design has 2 to {len(_LEG_NAMES)} legs, not {legs}")
+    if not 0 <= actuated < code.n:
+        raise CodeError(f"joint {actuated} is not one of the leg's {code.n} joints (0-based)")
+    types, directions, points = (axes or drawn_axes(code, seed)).arrays()
+    dims = genes.dimensions()
+    bases = base_frames(genes.base, legs, dims)
+    placed = [place_leg(directions, points, frame, genes.turn) for frame in bases]
+    couplings = platform_frames(genes.platform, legs, dims)
+    size = design_size(genes, points)
+    spread = np.array([_SPREAD_R if t == "R" else _SPREAD_P * size for t in types])
+    moving = [c for c in POSE_COORDINATES[genes.motion] if c < 3]
+    rng = np.random.default_rng(seed)
+    guess_q, guess_x = [], []
+    for _ in range(STARTS):
+        guess_q.append(rng.uniform(-1.0, 1.0, (legs, code.n)) * spread)
+        position = np.array([0.0, 0.0, genes.height])
+        position[moving] += rng.normal(0.0, _SPREAD_POSITION * size, len(moving))
+        guess_x.append(position)
+    return CouplingProblem(
+        code=code,
+        seed=seed,
+        genes=genes,
+        actuated=actuated,
+        types=tuple(types),
+        directions=np.stack([d for d, _ in placed]),
+        points=np.stack([p for _, p in placed]),
+        platform_points=couplings[:, :3, 3],
+        platform_directions=None if genes.platform in POINT_ONLY else couplings[:, :3, 2],
+        guess_q=np.stack(guess_q),
+        guess_x=np.stack(guess_x),
+        tol=1e-12 * size,
+    )
+
+
+@dataclass(frozen=True)
+class Closed:
+    """What the closure of a :class:`CouplingProblem` came to: the closure kept
+    (None when no guess closed), the start it came from, and the smallest residual
+    left over every attempt."""
+
+    closure: Closure | None
+    start: int
+    closest: float
+
+
+def close_problems(problems: Sequence[CouplingProblem]) -> list[Closed]:
+    """Every problem closed, in one batch per :meth:`CouplingProblem.shape` and
+    level: each problem's guesses, a tilting platform's level closures first; the
+    closure kept is the first closed in the order start by start, level first. Each
+    guess is its own Levenberg-Marquardt (:func:`_solve`): what a problem comes to
+    does not depend on the others solved with it, to the bit."""
+    found: list[dict[tuple[int, bool], Closure]] = [{} for _ in problems]
+    wanted = [list(range(STARTS)) for _ in problems]
+    groups: dict[tuple[object, ...], list[int]] = {}
+    for i, problem in enumerate(problems):
+        groups.setdefault(problem.shape(), []).append(i)
+    for members in groups.values():
+        motion = problems[members[0]].genes.motion
+        for level in (True, False) if _tilting(motion) else (False,):
+            jobs = [(i, s) for i in members for s in wanted[i]]
+            if not jobs:
+                break
+            for (i, s), attempt in zip(jobs, _grouped_attempts(problems, jobs, level), strict=True):
+                found[i][(s, level)] = attempt
+            for i in members:
+                closed = [s for s in wanted[i] if found[i][(s, level)].residual < problems[i].tol]
+                wanted[i] = [s for s in wanted[i] if s < closed[0]] if closed else wanted[i]
+    out = []
+    for problem, attempts in zip(problems, found, strict=True):
+        order = sorted(attempts, key=lambda k: (k[0], not k[1]))
+        chosen = next((k for k in order if attempts[k].residual < problem.tol), None)
+        out.append(
+            Closed(
+                closure=None if chosen is None else attempts[chosen],
+                start=-1 if chosen is None else chosen[0],
+                closest=min(a.residual for a in attempts.values()),
+            )
+        )
+    return out
+
+
+def _grouped_attempts(
+    problems: Sequence[CouplingProblem], jobs: list[tuple[int, int]], level: bool
+) -> list[Closure]:
+    """The attempts of ``jobs`` (problem, start) of problems of one shape, solved in
+    one batch; job by job when the batch's linear algebra fails, a job whose own
+    fails left unclosed (an infinite residual)."""
+    first = problems[jobs[0][0]]
+    directions = [d for i, _ in jobs if (d := problems[i].platform_directions) is not None]
+    try:
+        return _attempts(
+            first.types,
+            np.stack([problems[i].directions for i, _ in jobs]),
+            np.stack([problems[i].points for i, _ in jobs]),
+            np.stack([problems[i].platform_points for i, _ in jobs]),
+            np.stack(directions) if directions else None,
+            first.genes.motion,
+            np.stack([problems[i].guess_q[s] for i, s in jobs]),
+            np.stack([problems[i].guess_x[s] for i, s in jobs]),
+            tol=np.array([problems[i].tol for i, _ in jobs]),
+            iterations=ITERATIONS,
+            level=level,
+        )
+    except np.linalg.LinAlgError:
+        if len(jobs) > 1:
+            return [a for job in jobs for a in _grouped_attempts(problems, [job], level)]
+        i, s = jobs[0]
+        p = problems[i]
+        return [Closure(p.directions, p.points, p.guess_q[s], p.guess_x[s], np.eye(3), math.inf)]
+
+
 def coupled_document(
     code: SerialCode,
     seed: int,
@@ -579,7 +755,7 @@ def coupled_document(
     whose code ``code`` is), coupled by ``genes`` and closed.
 
     Each leg goes onto its base frame (:func:`place_leg`); the closure
-    (:func:`close_coupled`) is tried from :data:`STARTS` guesses drawn from
+    (:func:`close_problems`) is tried from :data:`STARTS` guesses drawn from
     ``np.random.default_rng(seed)`` (every leg its own joint values, the platform
     centre about ``genes.height`` above the base), the first that closes kept.
     Legs ``A``, ``B``, ... with their own axes; joint ``actuated`` (0-based) of
@@ -588,59 +764,17 @@ def coupled_document(
     realised, an actuated joint the leg does not have, or legs that close from no
     guess (naming the residual left).
     """
-    if legs < 2 or legs > len(_LEG_NAMES):
-        raise CodeError(f"a coupled design has 2 to {len(_LEG_NAMES)} legs, not {legs}")
-    if not 0 <= actuated < code.n:
-        raise CodeError(f"joint {actuated} is not one of the leg's {code.n} joints (0-based)")
-    types, directions, points = (axes or drawn_axes(code, seed)).arrays()
-    dims = genes.dimensions()
-    bases = base_frames(genes.base, legs, dims)
-    placed = [place_leg(directions, points, frame, genes.turn) for frame in bases]
-    leg_d = np.stack([d for d, _ in placed])
-    leg_p = np.stack([p for _, p in placed])
-    couplings = platform_frames(genes.platform, legs, dims)
-    platform_points = couplings[:, :3, 3]
-    platform_directions = None if genes.platform in POINT_ONLY else couplings[:, :3, 2]
-    size = design_size(genes, points)
-    tol = 1e-12 * size
-    n = code.n
-    spread = np.array([_SPREAD_R if t == "R" else _SPREAD_P * size for t in types])
-    moving = [c for c in POSE_COORDINATES[genes.motion] if c < 3]
-    rng = np.random.default_rng(seed)
-    guesses = []
-    for _ in range(STARTS):
-        qs = rng.uniform(-1.0, 1.0, (legs, n)) * spread
-        position = np.array([0.0, 0.0, genes.height])
-        position[moving] += rng.normal(0.0, _SPREAD_POSITION * size, len(moving))
-        guesses.append((qs, position))
-    # every start solved at once, a tilting platform's level closures first; the
-    # closure kept is the first closed in the order start by start, level first
-    found: dict[tuple[int, bool], Closure] = {}
-    wanted = list(range(STARTS))
-    for level in (True, False) if _tilting(genes.motion) else (False,):
-        if not wanted:
-            break
-        attempts = _attempts(
-            types,
-            leg_d,
-            leg_p,
-            platform_points,
-            platform_directions,
-            genes.motion,
-            np.stack([guesses[s][0] for s in wanted]),
-            np.stack([guesses[s][1] for s in wanted]),
-            tol=tol,
-            iterations=ITERATIONS,
-            level=level,
-        )
-        found.update({(s, level): a for s, a in zip(wanted, attempts, strict=True)})
-        closed = [s for s, a in zip(wanted, attempts, strict=True) if a.residual < tol]
-        wanted = [s for s in wanted if s < closed[0]] if closed else wanted
-    order = sorted(found, key=lambda k: (k[0], not k[1]))
-    closest = min(a.residual for a in found.values())
-    chosen = next((k for k in order if found[k].residual < tol), None)
-    closure = None if chosen is None else found[chosen]
-    closed_at = -1 if chosen is None else chosen[0]
+    problem = coupling_problem(code, seed, genes, legs, actuated, axes)
+    return closed_document(problem, close_problems([problem])[0], name)
+
+
+def closed_document(
+    problem: CouplingProblem, closed: Closed, name: str | None = None
+) -> dict[str, Any]:
+    """:func:`coupled_document` of a problem closed by :func:`close_problems`.
+    Raises :class:`~catalog.errors.CodeError` when it did not close."""
+    code, seed, genes, legs = problem.code, problem.seed, problem.genes, problem.legs
+    closure = closed.closure
     label = f"({code.n}, {code.x0}, {code.x1}, {code.x2}, {code.x3}, {code.x4})"
     if closure is None:
         raise CodeError(
@@ -648,21 +782,21 @@ def coupled_document(
             f"reach their platform couplings (G{genes.base}, P{genes.platform}, platform "
             f"{genes.height:g} m above the base, radii {genes.base_radius:g} m and "
             f"{genes.platform_radius:g} m, motion {genes.motion}): the closest of {STARTS} "
-            f"starts leaves a residual of {closest:.3g} (metres at a coupling point, or a "
-            f"direction's unit-vector component), "
-            f"above the tolerance {tol:.3g}",
+            f"starts leaves a residual of {closed.closest:.3g} (metres at a coupling point, "
+            f"or a direction's unit-vector component), "
+            f"above the tolerance {problem.tol:.3g}",
             [Problem("coupling", "the legs do not close at the platform couplings")],
         )
     out_legs = []
     for i in range(legs):
         joints = []
-        for k, kind in enumerate(types):
+        for k, kind in enumerate(problem.types):
             d = closure.directions[i, k]
             axis: dict[str, Any] = {"direction": _clean(d / np.linalg.norm(d))}
             if kind == "R":
                 axis["point"] = _clean(closure.points[i, k])
             entry: dict[str, Any] = {"type": kind, "axis": axis}
-            if k == actuated:
+            if k == problem.actuated:
                 entry["actuated"] = True
             joints.append(entry)
         out_legs.append({"name": _LEG_NAMES[i], "joints": joints})
@@ -670,7 +804,7 @@ def coupled_document(
         "code": code.as_dict(),
         "seed": seed,
         "legs": legs,
-        "actuated": actuated,
+        "actuated": problem.actuated,
         "coupling": genes.as_dict(),
     }
     return {
@@ -689,7 +823,7 @@ def coupled_document(
             "synthesis": {
                 "genome": genome,
                 "closure": {
-                    "start": closed_at,
+                    "start": closed.start,
                     "platform_rotation": [_clean(r) for r in closure.platform_rotation],
                 },
             }

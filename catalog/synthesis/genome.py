@@ -18,19 +18,25 @@ writes the design document.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from catalog.errors import CodeError, ManipcatError
 from catalog.geometry import concurrency_point
 from catalog.kinematics.lie import rotation_onto
 from catalog.synthesis.coupled import (
     BASE_METHODS,
     PLATFORM_METHODS,
     POSE_COORDINATES,
+    Closed,
     CouplingGenes,
-    coupled_document,
+    CouplingProblem,
+    close_problems,
+    closed_document,
+    coupling_problem,
 )
 from catalog.synthesis.nature import LegAxes, drawn_axes
 from catalog.synthesis.requirement import Requirement
@@ -41,6 +47,7 @@ __all__ = [
     "aligned_joint",
     "allowed_types",
     "decode_genome",
+    "decode_genomes",
     "grouped_code",
     "random_code",
     "random_coupling",
@@ -122,17 +129,8 @@ def decode_genome(genome: Genome, name: str | None = None) -> dict[str, Any]:
     (or, coupled, legs that do not close).
     """
     if genome.coupling is not None:
-        document = coupled_document(
-            genome.code,
-            genome.seed,
-            genome.coupling,
-            genome.legs,
-            genome.actuated,
-            name,
-            axes=genome.axes,
-        )
-        document["metadata"]["synthesis"]["genome"] = genome.as_dict()  # the closure's kept
-        return document
+        problem = _problem(genome)
+        return _coupled(genome, problem, close_problems([problem])[0], name)
     code = genome.code
     label = f"({code.n}, {code.x0}, {code.x1}, {code.x2}, {code.x3}, {code.x4})"
     legs: list[dict[str, Any]]
@@ -168,6 +166,46 @@ def decode_genome(genome: Genome, name: str | None = None) -> dict[str, Any]:
         "legs": legs,
         "metadata": {"synthesis": {"genome": genome.as_dict()}},
     }
+
+
+def decode_genomes(genomes: Sequence[Genome]) -> list[dict[str, Any] | ManipcatError]:
+    """:func:`decode_genome` of each genome, or the error it raises; the loops of
+    the coupled ones closed together (:func:`~catalog.synthesis.coupled.close_problems`:
+    the same designs as one by one, to the bit, at a fraction of the array work)."""
+    out: list[dict[str, Any] | ManipcatError | None] = [None] * len(genomes)
+    coupled: list[tuple[int, CouplingProblem]] = []
+    for k, genome in enumerate(genomes):
+        try:
+            if genome.coupling is None:
+                out[k] = decode_genome(genome)
+            else:
+                coupled.append((k, _problem(genome)))
+        except ManipcatError as exc:
+            out[k] = exc
+        except np.linalg.LinAlgError as exc:
+            out[k] = CodeError(f"degenerate geometry: {exc}")
+    closed = close_problems([problem for _, problem in coupled])
+    for (k, problem), result in zip(coupled, closed, strict=True):
+        try:
+            out[k] = _coupled(genomes[k], problem, result, None)
+        except ManipcatError as exc:
+            out[k] = exc
+    return [x for x in out if x is not None]
+
+
+def _problem(genome: Genome) -> CouplingProblem:
+    assert genome.coupling is not None
+    return coupling_problem(
+        genome.code, genome.seed, genome.coupling, genome.legs, genome.actuated, genome.axes
+    )
+
+
+def _coupled(
+    genome: Genome, problem: CouplingProblem, closed: Closed, name: str | None
+) -> dict[str, Any]:
+    document = closed_document(problem, closed, name)
+    document["metadata"]["synthesis"]["genome"] = genome.as_dict()  # the closure's kept
+    return document
 
 
 _LEG_NAMES = "ABCDEFGHIJKLMNOPQRSTUVWXYZ"

@@ -22,7 +22,7 @@ executor, so a run finds the same designs wherever it is evaluated.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -34,15 +34,27 @@ from catalog.io.documents import load_design
 from catalog.isomorphism import design_keys
 from catalog.kinematics.motion import MobilityOptions
 from catalog.parallel import Executor, LocalExecutor
-from catalog.synthesis.genome import Genome, decode_genome, random_genome
+from catalog.synthesis.genome import Genome, decode_genomes, random_genome
 from catalog.synthesis.requirement import Requirement, describes, distance
 
-__all__ = ["BATCH", "Evaluation", "Run", "SearchResult", "evaluate", "random_search"]
+__all__ = [
+    "BATCH",
+    "CHUNK",
+    "Evaluation",
+    "Run",
+    "SearchResult",
+    "evaluate",
+    "evaluate_batch",
+    "random_search",
+]
 
 #: the distance of a genome whose design cannot be built or analysed
 UNBUILDABLE = 1000.0
 #: genomes a random search draws and has evaluated at once
 BATCH = 32
+#: genomes an executor's task evaluates together (:func:`evaluate_batch`): the
+#: coupled variants of a leg come in runs, and a run closes in shared arrays
+CHUNK = 8
 
 
 @dataclass(frozen=True)
@@ -69,12 +81,37 @@ def evaluate(
     """Decode, check, analyse and score one genome. A design that cannot be built,
     or whose analysis fails (a limit, a time budget), scores :data:`UNBUILDABLE`
     with the reason in ``problem``."""
+    return evaluate_batch([genome], requirement, options)[0]
+
+
+def evaluate_batch(
+    genomes: Sequence[Genome], requirement: Requirement, options: MobilityOptions | None = None
+) -> list[Evaluation]:
+    """:func:`evaluate` of each genome, the batch path: the genomes decoded together
+    (:func:`~catalog.synthesis.genome.decode_genomes`, the loop closures of the
+    coupled ones solved in shared arrays), then each design analysed. Each
+    evaluation is the one the genome gets alone."""
+    out = []
+    for genome, decoded in zip(genomes, decode_genomes(genomes), strict=True):
+        if isinstance(decoded, ManipcatError):
+            out.append(Evaluation(genome, {}, UNBUILDABLE, None, None, str(decoded)))
+        else:
+            out.append(_scored(genome, decoded, requirement, options))
+    return out
+
+
+def _scored(
+    genome: Genome,
+    document: dict[str, Any],
+    requirement: Requirement,
+    options: MobilityOptions | None,
+) -> Evaluation:
+    """The evaluation of ``genome`` decoded to ``document``."""
     try:
-        document = decode_genome(genome)
         design = load_design(document)
     except ManipcatError as exc:
         return Evaluation(genome, {}, UNBUILDABLE, None, None, str(exc))
-    except np.linalg.LinAlgError as exc:  # a closure's system singular: no design
+    except np.linalg.LinAlgError as exc:
         return Evaluation(genome, {}, UNBUILDABLE, None, None, f"degenerate geometry: {exc}")
     try:
         analysis = analyze(design, options)
@@ -87,9 +124,11 @@ def evaluate(
     return Evaluation(genome, document, score, analysis, key)
 
 
-def _evaluate_task(task: tuple[Genome, Requirement, MobilityOptions | None]) -> Evaluation:
-    """:func:`evaluate` of one task, as an executor's worker runs it."""
-    return evaluate(*task)
+def _evaluate_task(
+    task: tuple[list[Genome], Requirement, MobilityOptions | None],
+) -> list[Evaluation]:
+    """:func:`evaluate_batch` of one task, as an executor's worker runs it."""
+    return evaluate_batch(*task)
 
 
 @dataclass
@@ -166,11 +205,14 @@ class Run:
         tally them in order; stops early, the rest cancelled, when the time budget
         runs out. Returns the evaluations tallied."""
         batch = genomes[: self.room(len(genomes))]
-        tasks = [(genome, self.requirement, self.options) for genome in batch]
+        tasks = [
+            (batch[k : k + CHUNK], self.requirement, self.options)
+            for k in range(0, len(batch), CHUNK)
+        ]
         scored: list[Evaluation] = []
         results = self.executor.map(_evaluate_task, tasks)
         try:
-            for evaluation in results:
+            for evaluation in (e for chunk in results for e in chunk):
                 scored.append(self._tally(evaluation, generation))
                 if self.done():
                     break
