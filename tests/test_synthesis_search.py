@@ -31,10 +31,17 @@ from catalog.synthesis.genome import (
     Genome,
     decode_genome,
     grouped_code,
+    leg_scale,
     random_code,
     random_genome,
 )
-from catalog.synthesis.requirement import describes, load_requirement, meets, read_requirement
+from catalog.synthesis.requirement import (
+    describes,
+    design_size,
+    load_requirement,
+    meets,
+    read_requirement,
+)
 from catalog.synthesis.search import evaluate, evaluate_batch, random_search
 from catalog.synthesis.sweep import coupling_variants
 from catalog.topology.serial_code import SerialCode, decode
@@ -380,3 +387,32 @@ def test_a_batch_evaluates_each_genome_as_it_is_evaluated_alone() -> None:
     assert [e.distance for e in evaluate_batch(genomes[::-1], TRANSLATIONAL)][::-1] == [
         e.distance for e in alone
     ]
+
+
+def test_legs_drawn_to_the_requirement_s_size_meet_the_schoenflies_requirement() -> None:
+    """The leg of ParRobLib's P4PRRRR6G1P1A1 (P, then R axes: code (5, 30, 0, 17, 0,
+    25)), four on G3/P1 (the first axes radial, as its P4PRRRR6G3P1 sibling's, the
+    second tangential): at the decoding's unit scale the design meets the 3T1R
+    motion but is 5.0 m across, past the requirement's 1.5 m; drawn at
+    ``leg_scale`` (1.5 / 7.5 = 0.2: the same relations, a fifth of the lengths) it
+    is 1.17 m across and meets the requirement, Schoenflies about the vertical, held
+    by its four base actuators."""
+    requirement = read_requirement(ROOT / "examples/requirements/3t1r_schoenflies.yaml")
+    assert leg_scale(requirement) == pytest.approx(0.2)
+    assert leg_scale(TRANSLATIONAL) == 1.0  # no size bound
+    coupling = CouplingGenes(base=3, platform=1, motion="3T1R", turn=0.0)
+    leg = Genome(legs=4, code=SerialCode(5, 30, 0, 17, 0, 25), seed=0, radius=0.5)
+    unit = evaluate(replace(leg, coupling=coupling), requirement)
+    assert unit.distance == 1.0  # the motion fits, the size does not
+    assert unit.analysis is not None
+    assert unit.analysis["motion"] == "3T1R"
+    design = load_design(unit.document)
+    assert [p.field for p in describes(requirement, design)] == ["size.max"]
+    assert design_size(design) == pytest.approx(4.97, abs=0.01)
+    drawn = evaluate(replace(leg, coupling=coupling, scale=leg_scale(requirement)), requirement)
+    assert drawn.distance == 0.0
+    assert drawn.analysis is not None
+    assert (drawn.analysis["dof"], drawn.analysis["motion"]) == (4, "3T1R")
+    assert drawn.analysis["motion_qualifier"]["type"] == "Schoenflies"
+    assert drawn.analysis["actuation"]["holds_end_effector"] is True
+    assert design_size(load_design(drawn.document)) == pytest.approx(1.17, abs=0.01)

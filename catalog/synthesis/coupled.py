@@ -624,16 +624,19 @@ def coupling_problem(
     legs: int = 3,
     actuated: int = 0,
     axes: LegAxes | None = None,
+    scale: float = 1.0,
 ) -> CouplingProblem:
     """The closure of ``legs`` copies of the leg that ``code`` and ``seed`` draw (or
-    of ``axes``), coupled by ``genes`` (see :func:`coupled_document`), set up.
-    Raises :class:`~catalog.errors.CodeError` for a code that cannot be realised or
-    an actuated joint the leg does not have."""
+    of ``axes``), its points scaled by ``scale`` about the drawing's origin (the
+    relations of its axes kept), coupled by ``genes`` (see :func:`coupled_document`),
+    set up. Raises :class:`~catalog.errors.CodeError` for a code that cannot be
+    realised or an actuated joint the leg does not have."""
     if legs < 2 or legs > len(_LEG_NAMES):
         raise CodeError(f"a coupled design has 2 to {len(_LEG_NAMES)} legs, not {legs}")
     if not 0 <= actuated < code.n:
         raise CodeError(f"joint {actuated} is not one of the leg's {code.n} joints (0-based)")
     types, directions, points = (axes or drawn_axes(code, seed)).arrays()
+    points = points * scale
     dims = genes.dimensions()
     bases = base_frames(genes.base, legs, dims)
     placed = [place_leg(directions, points, frame, genes.turn) for frame in bases]

@@ -49,6 +49,7 @@ __all__ = [
     "decode_genome",
     "decode_genomes",
     "grouped_code",
+    "leg_scale",
     "random_code",
     "random_coupling",
     "random_genome",
@@ -91,7 +92,9 @@ class Genome:
     ``seed`` (:mod:`catalog.synthesis.nature`: the leg a joint-nature step or a
     move to another configuration left); ``code`` is then the code of those axes,
     every leg has them (``own_geometry`` is off) and ``seed`` only seeds a
-    coupling's closure.
+    coupling's closure. ``scale`` scales the leg's points about the drawing's
+    origin before it is placed (:func:`leg_scale`: the drawing's unit cube made to
+    fit the requirement's size); the relations of its axes do not change.
     """
 
     legs: int
@@ -105,6 +108,7 @@ class Genome:
     coupling: CouplingGenes | None = None
     own_geometry: bool = False
     axes: LegAxes | None = None
+    scale: float = 1.0
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -119,6 +123,7 @@ class Genome:
             "coupling": None if self.coupling is None else self.coupling.as_dict(),
             "own_geometry": self.own_geometry,
             "axes": None if self.axes is None else self.axes.as_dict(),
+            "scale": self.scale,
         }
 
 
@@ -196,7 +201,13 @@ def decode_genomes(genomes: Sequence[Genome]) -> list[dict[str, Any] | ManipcatE
 def _problem(genome: Genome) -> CouplingProblem:
     assert genome.coupling is not None
     return coupling_problem(
-        genome.code, genome.seed, genome.coupling, genome.legs, genome.actuated, genome.axes
+        genome.code,
+        genome.seed,
+        genome.coupling,
+        genome.legs,
+        genome.actuated,
+        genome.axes,
+        genome.scale,
     )
 
 
@@ -216,6 +227,7 @@ def _leg_joints(genome: Genome, seed: int, k: int) -> list[dict[str, Any]]:
     ``seed`` within the code, turned onto the axis or centred as the genome says,
     off the axis by the radius, then turned by ``k`` parts of a full turn about z."""
     types, directions, points = (genome.axes or drawn_axes(genome.code, seed)).arrays()
+    points = points * genome.scale
     if genome.aligned:
         turn = rotation_onto(directions[genome.aligned_joint], np.array([0.0, 0.0, 1.0]))
         directions, points = directions @ turn.T, points @ turn.T
@@ -374,6 +386,24 @@ def allowed_types(requirement: Requirement) -> frozenset[str]:
 ALIGN_CHANCE = 0.3
 
 
+#: how far across (metres) a design of unit-scale legs is, about: coupled designs of
+#: ParRobLib's Schoenflies leg codes drawn at the decoding's scale measure 2.8 to
+#: 6.2 m across (10th to 90th percentile), their median 4.3 m, legs of points within
+#: a 2 m cube on a base circle of 0.5 m radius
+UNIT_LEG_ACROSS = 7.5
+
+
+def leg_scale(requirement: Requirement) -> float:
+    """The scale of the legs drawn for ``requirement``: 1 (the decoding's unit cube)
+    unless it bounds the size, else ``size.max /`` :data:`UNIT_LEG_ACROSS`, at most 1,
+    so that most designs fall within the bound (1.5 m: 0.2; scaling keeps the
+    relations of the axes, so the same topologies are drawn)."""
+    bounds = requirement.size
+    if bounds is None or bounds.max is None:
+        return 1.0
+    return min(1.0, bounds.max / UNIT_LEG_ACROSS)
+
+
 def random_genome(rng: np.random.Generator, requirement: Requirement) -> Genome:
     """A genome within ``requirement``: its number of legs (3 when free), a number
     of joints in its ``leg_joints`` range, joint types among its R and P (U, S and
@@ -403,6 +433,7 @@ def random_genome(rng: np.random.Generator, requirement: Requirement) -> Genome:
         aligned_joint=aligned_joint(rng, joints) if aligned else 0,
         coupling=coupling,
         own_geometry=own,
+        scale=leg_scale(requirement),
     )
 
 

@@ -33,6 +33,7 @@ from catalog.synthesis.genome import (
     Genome,
     allowed_types,
     grouped_code,
+    leg_scale,
 )
 from catalog.synthesis.nature import LegAxes
 from catalog.synthesis.requirement import Requirement
@@ -116,4 +117,5 @@ def draw_leg(rng: np.random.Generator, requirement: Requirement) -> Genome:
         seed=int(rng.integers(0, 2**31)),
         radius=float(rng.uniform(*RADIUS)),
         actuated=0 if base else int(rng.integers(0, joints)),
+        scale=leg_scale(requirement),
     )
