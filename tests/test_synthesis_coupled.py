@@ -121,16 +121,23 @@ def test_the_closure_s_jacobian_is_the_derivative_of_its_residual() -> None:
     position = np.array([0.1, -0.2, 0.6])
     rotation = coupled._rotation(2, 0.3) @ coupled._rotation(0, 0.2)
     pose = (0, 1, 2, 3, 4, 5)
-    args = (types, D, P, couplings[:, :3, 3], couplings[:, :3, 2])
-    _, J = coupled._residual_and_jacobian(*args, qs, position, rotation, pose)
+    args = (types, D[None], P[None], couplings[None, :, :3, 3], couplings[None, :, :3, 2])
+
+    def residual_and_jacobian(
+        q: np.ndarray, x: np.ndarray, R: np.ndarray, pose: tuple[int, ...]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        r, J = coupled._residuals_and_jacobians(*args, q[None], x[None], R[None], pose)
+        return r[0], J[0]
+
+    _, J = residual_and_jacobian(qs, position, rotation, pose)
     h = 1e-6
     for col in range(J.shape[1]):
         step = np.zeros(J.shape[1])
         step[col] = h
         plus = step_pose(qs, position, rotation, step, pose)
         minus = step_pose(qs, position, rotation, -step, pose)
-        r_plus, _ = coupled._residual_and_jacobian(*args, *plus, pose)
-        r_minus, _ = coupled._residual_and_jacobian(*args, *minus, pose)
+        r_plus, _ = residual_and_jacobian(*plus, pose)
+        r_minus, _ = residual_and_jacobian(*minus, pose)
         assert np.allclose((r_plus - r_minus) / (2 * h), J[:, col], atol=1e-7), col
 
 
@@ -151,11 +158,16 @@ def test_guesses_solved_together_close_as_each_does_alone(iterations: int) -> No
     rng = np.random.default_rng(2)
     qs = rng.uniform(-np.pi, np.pi, (4, 3, 4))
     positions = np.array([0.0, 0.0, genes.height]) + rng.normal(0.0, 0.1, (4, 3))
-    args = (code.types(), D, P, couplings[:, :3, 3], None, "3T0R")
     steps = {"tol": 1e-10, "iterations": iterations, "level": False}
     each = [np.stack([a] * 4) for a in (D, P, couplings[:, :3, 3])]
     together = coupled._attempts(code.types(), *each, None, "3T0R", qs, positions, **steps)
-    alone = [coupled._attempt(*args, qs[b], positions[b], **steps) for b in range(4)]
+    one = [a[:1] for a in each]
+    alone = [
+        coupled._attempts(
+            code.types(), *one, None, "3T0R", qs[b : b + 1], positions[b : b + 1], **steps
+        )[0]
+        for b in range(4)
+    ]
     assert [a.residual < 1e-10 for a in alone] == [iterations == 30] * 4
     for a, b in zip(together, alone, strict=True):
         assert a.residual == b.residual

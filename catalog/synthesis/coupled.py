@@ -279,35 +279,6 @@ def _rotation(axis: int, angle: float) -> FloatArray:
     return out
 
 
-def _residual_and_jacobian(
-    types: Sequence[str],
-    directions: FloatArray,
-    points: FloatArray,
-    platform_points: FloatArray,
-    platform_directions: FloatArray | None,
-    qs: FloatArray,
-    position: FloatArray,
-    rotation: FloatArray,
-    pose: tuple[int, ...],
-    parts: TwistParts | None = None,
-) -> tuple[FloatArray, FloatArray]:
-    """The closure residual and its Jacobian over the joint values and ``pose``, of
-    one configuration (:func:`_residuals_and_jacobians` of a batch of one)."""
-    r, J = _residuals_and_jacobians(
-        types,
-        directions[None],
-        points[None],
-        platform_points[None],
-        None if platform_directions is None else platform_directions[None],
-        qs[None],
-        position[None],
-        rotation[None],
-        pose,
-        parts,
-    )
-    return r[0], J[0]
-
-
 def _residuals_and_jacobians(
     types: Sequence[str],
     directions: FloatArray,
@@ -481,42 +452,11 @@ def close_coupled(
     residual: its last axis, moved by its joint values, through its coupling point
     moved by the platform pose, and along the coupling direction moved alike.
     """
-    found = _attempt(
-        types,
-        directions,
-        points,
-        platform_points,
-        platform_directions,
-        motion,
-        qs,
-        position,
-        tol=tol,
-        iterations=iterations,
-        level=level,
-    )
-    return found if found.residual < tol else None
-
-
-def _attempt(
-    types: Sequence[str],
-    directions: FloatArray,
-    points: FloatArray,
-    platform_points: FloatArray,
-    platform_directions: FloatArray | None,
-    motion: str,
-    qs: FloatArray,
-    position: FloatArray,
-    *,
-    tol: float,
-    iterations: int,
-    level: bool,
-) -> Closure:
-    """:func:`close_coupled`'s last configuration, closed or not (its residual says)."""
 
     def one(a: FloatArray | None) -> FloatArray | None:
         return None if a is None else np.asarray(a, dtype=np.float64)[None]
 
-    return _attempts(
+    found = _attempts(
         types,
         np.asarray(directions, dtype=np.float64)[None],
         np.asarray(points, dtype=np.float64)[None],
@@ -529,6 +469,7 @@ def _attempt(
         iterations=iterations,
         level=level,
     )[0]
+    return found if found.residual < tol else None
 
 
 def _attempts(
@@ -545,7 +486,8 @@ def _attempts(
     iterations: int,
     level: bool,
 ) -> list[Closure]:
-    """:func:`_attempt` of ``B`` closures solved together (:func:`_solve`), each of
+    """The last configurations of ``B`` closures solved together (:func:`_solve`),
+    closed or not (their residuals say), each of
     its own legs: ``directions``, ``points`` ``(B, legs, n, 3)``, ``platform_points``,
     ``platform_directions`` ``(B, legs, 3)``, guesses ``qs`` ``(B, legs, n)`` and
     ``positions`` ``(B, 3)``, ``tol`` a number or ``(B,)``."""
