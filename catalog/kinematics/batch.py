@@ -3,7 +3,10 @@
 Designs of the same shape (the same body graph, only the axes differ) share the
 loop matrix; their unit twists stack into an array ``(B, J, 6)`` and one batched
 SVD gives every design's closure-Jacobian nullity and end-effector ranks at the
-initial configuration. Used for enumerations and bulk imports.
+initial configuration. ``bench/kinematics.py`` measures it against the
+per-design path; the catalogue's analysis and the synthesis do not call it,
+since their figures are those of the finite motion, of which the instantaneous
+ones at the initial configuration are only a bound.
 """
 
 from __future__ import annotations
