@@ -113,8 +113,8 @@ def _evaluated(genome: Genome, met: bool) -> Evaluation:
 
 def test_a_leg_is_swept_once_over_every_coupling() -> None:
     variants = coupling_variants(_genome(PRRR_PARALLEL), TRANSLATIONAL)
-    assert len(variants) == 72
-    assert len({(v.coupling.base, v.coupling.platform, v.coupling.turn) for v in variants}) == 72
+    assert len(variants) == 90
+    assert len({(v.coupling.base, v.coupling.platform, v.coupling.turn) for v in variants}) == 90
     sweep = CouplingSweep(TRANSLATIONAL)
     sweep.add(_genome(PRRR_PARALLEL))
     sweep.add(_genome(PRRR_PARALLEL, seed=9))  # the same leg: its code and actuator
@@ -123,7 +123,7 @@ def test_a_leg_is_swept_once_over_every_coupling() -> None:
     while batch := sweep.take(10):
         taken += batch
         sweep.report([_evaluated(g, met=True) for g in batch])
-    assert len(taken) == 72
+    assert len(taken) == 90
     assert {leg_of(g) for g in taken} == {leg_of(_genome(PRRR_PARALLEL))}
 
 
@@ -150,7 +150,7 @@ def test_a_leg_none_of_whose_first_couplings_works_is_given_up() -> None:
     assert len(second) == PATIENCE
     sweep.report([_evaluated(g, met=k == 0) for k, g in enumerate(second)])
     rest = sweep.take(100)
-    assert len(rest) == 72 - PATIENCE
+    assert len(rest) == 90 - PATIENCE
 
 
 def test_the_couplings_that_worked_are_tried_first_on_the_next_leg() -> None:

@@ -349,14 +349,14 @@ def test_codes_drawn_by_direction_groups_are_those_of_structure_synthesis() -> N
 
 def test_a_valid_leg_swept_over_its_couplings_gives_several_classes() -> None:
     """The leg of ParRobLib's translational P3PRRRR8 robots, valid as three rotated
-    copies, coupled every way the genes allow (4 base methods x 6 platform methods x
+    copies, coupled every way the genes allow (5 base methods x 6 platform methods x
     3 turns): a handful of placements meet the requirement, each its own topology
     class, as structure synthesis lists one leg with several couplings."""
     leg = Genome(3, SerialCode(5, 30, 0, 69, 0, 18), seed=1, radius=0.5)
     assert evaluate(leg, TRANSLATIONAL).distance == 0.0
     variants = coupling_variants(leg, TRANSLATIONAL)
-    assert len(variants) == 72
-    assert len({v.coupling for v in variants}) == 72
+    assert len(variants) == 90
+    assert len({v.coupling for v in variants}) == 90
     assert {(v.code, v.seed, v.actuated) for v in variants} == {(leg.code, 1, 0)}
     scored = [evaluate(v, TRANSLATIONAL) for v in variants]
     valid = [e for e in scored if e.distance == 0.0]

@@ -75,8 +75,11 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 
 #: the base coupling methods: the leg's first axis vertical (G1), tangential in the
-#: base plane (G2), radial (G3), on a cone tilted by ``base_tilt`` (G4)
-BASE_METHODS = frozenset({1, 2, 3, 4})
+#: base plane (G2), radial (G3), on a cone tilted by ``base_tilt`` (G4), every first
+#: axis along one direction of the base plane (G9: no rotation about the symmetry
+#: axis keeps it, but legs closed each at their own joint values need none, and 7 of
+#: ParRobLib's 55 Schoenflies robots that meet the example requirement are on it)
+BASE_METHODS = frozenset({1, 2, 3, 4, 9})
 #: the platform coupling methods for legs spaced by equal angles on one circle: the
 #: last axis vertical (P1), tangential (P2), radial (P3), through the point only
 #: (P7), radial tilted by ``platform_phi`` (P9), tangential tilted by it (P10).
@@ -134,7 +137,8 @@ class CouplingGenes:
     def __post_init__(self) -> None:
         problems = []
         if self.base not in BASE_METHODS:
-            problems.append(Problem("base", f"G{self.base} is not one of G1-G4"))
+            listed = ", ".join(f"G{m}" for m in sorted(BASE_METHODS))
+            problems.append(Problem("base", f"G{self.base} is not one of {listed}"))
         if self.platform not in PLATFORM_METHODS:
             listed = ", ".join(f"P{m}" for m in sorted(PLATFORM_METHODS))
             problems.append(Problem("platform", f"P{self.platform} is not one of {listed}"))

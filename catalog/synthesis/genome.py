@@ -449,7 +449,7 @@ TURNS: tuple[float | None, ...] = (None, 0.0, math.pi / 2)
 
 
 def random_coupling(rng: np.random.Generator, requirement: Requirement) -> CouplingGenes:
-    """Coupling genes: a base method G1-G4 and a platform method, a turn of the leg
+    """Coupling genes: a base method (G1-G4, G9) and a platform method, a turn of the leg
     about its first axis, the closure moving the pose coordinates of the
     requirement's motion (all six when the core's table has no entry for it); the
     sizes are ParRobLib's defaults."""

@@ -48,7 +48,7 @@ Coupling = tuple[int, int, float | None]
 def coupling_variants(genome: Genome, requirement: Requirement) -> list[Genome]:
     """The leg of ``genome`` (its code, geometry seed and actuated joint) coupled in
     every way the coupling genes allow: each base method, platform method and turn,
-    in that order (4 x 6 x 3 = 72 genomes)."""
+    in that order (5 x 6 x 3 = 90 genomes)."""
     motion = requirement.motion if requirement.motion in POSE_COORDINATES else "3T3R"
     return [
         replace(
