@@ -25,7 +25,7 @@ from __future__ import annotations
 import bisect
 import functools
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -913,22 +913,54 @@ def _cross_matrices(n: FloatArray) -> FloatArray:
 
 
 def _common_point(n: FloatArray, m: FloatArray, q: FloatArray) -> FloatArray:
-    """Least-squares point of lines ``(n, m)`` (unit ``n``) and points ``q``.
+    """Least-squares point ``(3,)`` of lines ``(n, m)`` (unit ``n``) and points ``q``.
 
-    Minimises ``sum |n_i × x + m_i|² + sum |x - q_j|²`` (the squared distances).
+    Minimises ``sum |n_i × x + m_i|² + sum |x - q_j|²`` (the squared distances);
+    the point must be determined (two lines not parallel, or a point).
     """
-    lines = len(n)
-    a = np.zeros((lines + len(q), 3, 3))
-    a[:lines, 0, 1], a[:lines, 0, 2] = -n[:, 2], n[:, 1]  # [n]× of each line
-    a[:lines, 1, 0], a[:lines, 1, 2] = n[:, 2], -n[:, 0]
-    a[:lines, 2, 0], a[:lines, 2, 1] = -n[:, 1], n[:, 0]
-    a[lines:] = _BASIS  # the identity for each point
-    b = np.empty(3 * (lines + len(q)))
-    np.negative(m.reshape(-1), out=b[: 3 * lines])
-    b[3 * lines :] = q.reshape(-1)
-    x, *_ = np.linalg.lstsq(a.reshape(-1, 3), b, rcond=None)
-    result: FloatArray = np.asarray(x, dtype=np.float64)
-    return result
+    point: FloatArray = _common_points(n, m, q, [(tuple(range(len(n))), tuple(range(len(q))))])[0]
+    return point
+
+
+def _common_points(
+    n: FloatArray, m: FloatArray, q: FloatArray, sets: Sequence[SetKey]
+) -> FloatArray:
+    """:func:`_common_point` of each set ``(line indices, point indices)`` of the lines
+    ``(n, m)`` ``(N, 3)`` (unit ``n``) and points ``q`` ``(P, 3)``: shape ``(S, 3)``.
+
+    The sets' systems (``[n_i]× x = -m_i`` for each line, ``x = q_j`` for each point)
+    are stacked, padded with zero rows (which change no least-squares solution), and
+    solved together by QR: one factorisation of the stack instead of a solve a set.
+    Each set's point must be determined (two lines not parallel, or a point), so its
+    triangular factor is regular.
+    """
+    width = max(len(ls) + len(ps) for ls, ps in sets)
+    a = np.zeros((len(sets), width, 3, 3))
+    b = np.zeros((len(sets), width, 3))
+    set_of: list[int] = []
+    slot: list[int] = []
+    line: list[int] = []
+    point_set: list[int] = []
+    point_slot: list[int] = []
+    point: list[int] = []
+    for k, (ls, ps) in enumerate(sets):
+        set_of += [k] * len(ls)
+        slot += range(len(ls))
+        line += ls
+        point_set += [k] * len(ps)
+        point_slot += range(len(ls), len(ls) + len(ps))
+        point += ps
+    if line:
+        chosen = n[line]
+        a[set_of, slot] = _cross_matrices(chosen)
+        b[set_of, slot] = -m[line]
+    if point:
+        a[point_set, point_slot] = _BASIS
+        b[point_set, point_slot] = q[point]
+    factor_q, factor_r = np.linalg.qr(a.reshape(len(sets), 3 * width, 3))
+    projected = np.einsum("sri,sr->si", factor_q, b.reshape(len(sets), 3 * width))
+    points: FloatArray = np.linalg.solve(factor_r, projected[..., None])[..., 0]
+    return points
 
 
 def _line_gaps(x: FloatArray, n: FloatArray, m: FloatArray) -> FloatArray:
@@ -1200,7 +1232,7 @@ def concurrent_groups(
 
     crossing: dict[tuple[int, ...], bool] = {}
     # for a few lines, which pairs are not parallel, once (what _has_crossing tells a set)
-    apart: list[BoolArray] = []
+    apart: list[list[list[bool]]] = []
 
     def determined(ls: tuple[int, ...], ps: tuple[int, ...]) -> bool:
         if ps:
@@ -1212,23 +1244,24 @@ def concurrent_groups(
                 crossing[ls] = _has_crossing(n[list(ls)], tol.angle)
             else:
                 if not apart:
-                    apart.append(_norms(cross(n[:, None, :], n)) > tol.angle)
-                crossing[ls] = bool(apart[0][np.ix_(ls, ls)].any())
+                    apart.append((_norms(cross(n[:, None, :], n)) > tol.angle).tolist())
+                rows = apart[0]
+                crossing[ls] = any(rows[i][j] for i in ls for j in ls)
         return crossing[ls]
 
     # each cluster's point: its mean, then the least-squares point of its members until
     # they are stable (8 rounds at most); the clusters go round by round together
-    xs = [np.mean(cluster, axis=0) for cluster in clusters]
+    xs = [
+        cluster[0] if len(cluster) == 1 else np.add.reduce(np.array(cluster)) / len(cluster)
+        for cluster in clusters
+    ]  # np.mean(cluster, axis=0), the same sum and division, without its dispatch
     keys = members(xs) if xs else []
     active = list(range(len(clusters)))
     for _ in range(8):
         moving = [k for k in active if determined(*keys[k])]
         if not moving:
             break
-        solved = [
-            _common_point(n[list(ls)], m[list(ls)], q[list(ps)])
-            for ls, ps in (keys[k] for k in moving)
-        ]
+        solved = list(_common_points(n, m, q, [keys[k] for k in moving]))
         active = []
         for k, x, key in zip(moving, solved, members(solved), strict=True):
             xs[k] = x

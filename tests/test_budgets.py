@@ -610,8 +610,11 @@ def reference_concurrent_groups(
 
 def assert_same_groups(got: list[Any], expected: list[Any]) -> None:
     assert [(ls, ps) for ls, ps, _ in got] == [(ls, ps) for ls, ps, _ in expected]
+    # the common points: the same least-squares points to rounding (the fast path
+    # factors the sets' systems together, the reference solves each with lstsq),
+    # a thousand times below the length tolerance's 1e-7 of the design's size
     for (_, _, x), (_, _, y) in zip(got, expected, strict=True):
-        assert np.array_equal(x, y)
+        assert np.abs(x - y).max() <= 1e-10 * max(1.0, float(np.abs(y).max()))
 
 
 def unit_rows(v: np.ndarray) -> np.ndarray:

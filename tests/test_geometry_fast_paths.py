@@ -39,6 +39,33 @@ def test_common_point_needs_a_determined_point_and_two_members():
     np.testing.assert_allclose(x, [1.0, 2.0, 3.0], rtol=0, atol=1e-12)
 
 
+def test_common_points_of_many_sets_are_each_sets_least_squares_point():
+    # sets of different sizes solved in one stack: each is the least-squares point of
+    # its own system (numpy's lstsq on it alone), however the others pad the stack
+    rng = np.random.default_rng(11)
+    n = rng.normal(size=(9, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    m = np.cross(rng.normal(size=(9, 3)), n)
+    q = rng.normal(size=(4, 3))
+    sets = [((0, 1), ()), ((2, 3, 4, 5, 6), (0,)), ((), (1, 2)), ((7,), (3,)), ((0, 8), (1, 2, 3))]
+    got = geometry._common_points(n, m, q, sets)
+    assert got.shape == (5, 3)
+    for x, (ls, ps) in zip(got, sets, strict=True):
+        a = np.vstack(
+            [geometry._cross_matrices(n[list(ls)]).reshape(-1, 3), np.tile(np.eye(3), (len(ps), 1))]
+        )
+        b = np.concatenate([-m[list(ls)].reshape(-1), q[list(ps)].reshape(-1)])
+        want = np.linalg.lstsq(a, b, rcond=None)[0]
+        np.testing.assert_allclose(x, want, rtol=0, atol=1e-12)
+    # two lines through a known point, a few degrees apart: that point, to rounding
+    c = np.array([0.3, -0.2, 0.5])
+    n2, m2 = _lines_through(c, [[0, 0, 1], [0.05, 0, 1]])
+    n2 /= np.linalg.norm(n2, axis=1, keepdims=True)
+    m2 = np.cross(c, n2)
+    x = geometry._common_points(n2, m2, np.zeros((0, 3)), [((0, 1), ())])[0]
+    np.testing.assert_allclose(x, c, rtol=0, atol=1e-12)
+
+
 def test_reference_natures_are_the_two_steps_at_once():
     rng = np.random.default_rng(3)
     d = rng.normal(size=(7, 3))
