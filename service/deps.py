@@ -28,26 +28,40 @@ T = TypeVar("T")
 MAX_FILTER_INT = 100_000
 
 
-def settings(request: Request) -> Settings:
+# The dependencies are coroutines: they read the app's state and the request and never
+# block, and a plain function would cost a hop to the thread pool and back for each of
+# them on every request (about 0.15 ms a hop, a dozen hops a request).
+
+
+def _settings(request: Request) -> Settings:
     cfg: Settings = request.app.state.settings
     return cfg
 
 
-def catalogue(request: Request) -> Catalogue:
-    """The catalogue, opened on start: what the routes that store or search call."""
+def _catalogue(request: Request) -> Catalogue:
     found: Catalogue = request.app.state.catalogue
     return found
 
 
-def repository(request: Request) -> Repository:
+async def settings(request: Request) -> Settings:
+    """The service's settings."""
+    return _settings(request)
+
+
+async def catalogue(request: Request) -> Catalogue:
+    """The catalogue, opened on start: what the routes that store or search call."""
+    return _catalogue(request)
+
+
+async def repository(request: Request) -> Repository:
     """The catalogue's store: what the routes that only read call."""
-    return catalogue(request).store
+    return _catalogue(request).store
 
 
-def writer(request: Request) -> None:
+async def writer(request: Request) -> None:
     """Writes need the API key when one is set (compared in constant time), and no
     read-only mode."""
-    cfg = settings(request)
+    cfg = _settings(request)
     if cfg.read_only:
         raise ServiceError("read-only", 403, "the catalogue is read-only")
     if cfg.api_key:
@@ -87,7 +101,7 @@ def query_names(dependant: Dependant) -> set[str]:
     return names
 
 
-def known_query(request: Request) -> None:
+async def known_query(request: Request) -> None:
     """Refuse query parameters the route does not take (a typo must not be ignored)."""
     route = request.scope.get("route")
     if not isinstance(route, APIRoute) or not request.query_params:
@@ -104,7 +118,7 @@ def known_query(request: Request) -> None:
         )
 
 
-def design_filters(
+async def design_filters(
     architecture: Annotated[Text | None, Query(max_length=40)] = None,
     legs: Count = None,
     notation: Annotated[Text | None, Query(max_length=300)] = None,
