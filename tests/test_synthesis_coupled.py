@@ -22,7 +22,7 @@ from catalog.io.parroblib import step_pose
 from catalog.io.serroblib import read_tables
 from catalog.isomorphism import design_keys, leg_designs
 from catalog.resources import parroblib_dir, serroblib_dir
-from catalog.synthesis import coupled
+from catalog.synthesis import coupled, nature
 from catalog.synthesis.coupled import CouplingGenes, coupled_document, place_leg
 from catalog.topology.constraints import annotate
 from catalog.topology.serial_code import SerialCode, decode, encode
@@ -215,9 +215,7 @@ def test_the_closed_legs_pass_through_their_platform_couplings() -> None:
     first = found.directions[:, 0]
     assert np.allclose(first, D[:, 0])  # nothing moves the first axis
     for i in range(3):
-        moved = coupled._moved_axes(
-            types, D[i : i + 1], P[i : i + 1], found.joint_values[i : i + 1]
-        )
+        moved = nature.axes_at(types, D[i : i + 1], P[i : i + 1], found.joint_values[i : i + 1])
         assert np.allclose(moved[0][0], found.directions[i])
         assert np.allclose(moved[1][0], found.points[i])
 

@@ -52,9 +52,9 @@ from catalog.io.parroblib import (
     platform_frames,
     step_pose,
 )
-from catalog.kinematics.lie import TwistParts, exp_parts, exp_twist, rotation_onto, twist_parts
+from catalog.kinematics.lie import TwistParts, exp_twist, rotation_onto, twist_parts
 from catalog.kinematics.linalg import damped_step
-from catalog.synthesis.nature import LegAxes, drawn_axes
+from catalog.synthesis.nature import LegAxes, axes_at, drawn_axes, leg_twists
 from catalog.topology.serial_code import SerialCode
 
 __all__ = [
@@ -238,43 +238,6 @@ class Closure:
     residual: float
 
 
-def _twists(types: Sequence[str], directions: FloatArray, points: FloatArray) -> FloatArray:
-    """Unit twists ``[ω; v]`` ``(..., n, 6)`` of the axes: ``[d; p × d]`` for R,
-    ``[0; d]`` for P."""
-    revolute = np.array([t == "R" for t in types])[:, None]
-    omega = np.where(revolute, directions, 0.0)
-    v = np.where(revolute, cross(points, directions), directions)
-    out: FloatArray = np.concatenate([omega, v], axis=-1)
-    return out
-
-
-def _moved_axes(
-    types: Sequence[str],
-    directions: FloatArray,
-    points: FloatArray,
-    qs: FloatArray,
-    parts: TwistParts | None = None,
-) -> tuple[FloatArray, FloatArray]:
-    """Every leg's axes at the joint values ``qs`` ``(..., legs, n)`` from the axes at
-    zero (``(..., legs, n, 3)``, or ``(legs, n, 3)`` for all): axis k moved by
-    ``exp(ξ1 q1) ... exp(ξ(k-1) q(k-1))``; ``(..., legs, n, 3)`` each. ``parts``:
-    :func:`~catalog.kinematics.lie.twist_parts` of the axes' twists at zero, when
-    the caller moves the same axes many times."""
-    n = qs.shape[-1]
-    if parts is None:
-        parts = twist_parts(_twists(types, directions, points))
-    steps = exp_parts(parts, qs)  # (..., legs, n, 4, 4): every joint's motion at once
-    T = np.broadcast_to(np.eye(4), (*qs.shape[:-1], 4, 4))
-    moved_d = np.empty((*qs.shape, 3))
-    moved_p = np.empty((*qs.shape, 3))
-    for k in range(n):
-        R = T[..., :3, :3]
-        moved_d[..., k, :] = np.einsum("...ij,...j->...i", R, directions[..., k, :])
-        moved_p[..., k, :] = np.einsum("...ij,...j->...i", R, points[..., k, :]) + T[..., :3, 3]
-        T = T @ steps[..., k, :, :]
-    return moved_d, moved_p
-
-
 def _rotation(axis: int, angle: float) -> FloatArray:
     """The rotation ``(3, 3)`` by ``angle`` about the base axis ``axis`` (0-2)."""
     twist = np.zeros(6)
@@ -300,8 +263,8 @@ def _residuals_and_jacobians(
     of one shape: axes at zero ``directions``, ``points`` ``(B, legs, n, 3)``,
     couplings ``platform_points`` and ``platform_directions`` ``(B, legs, 3)``, joint
     values ``qs`` ``(B, legs, n)``, platform centres ``position`` ``(B, 3)`` and
-    rotations ``rotation`` ``(B, 3, 3)`` (``parts`` as :func:`_moved_axes` takes them,
-    ``(B, legs, n)``).
+    rotations ``rotation`` ``(B, 3, 3)`` (``parts`` as
+    :func:`~catalog.synthesis.nature.axes_at` takes them, ``(B, legs, n)``).
 
     Per leg, with its last axis ``(d, p)`` at ``qs`` and its coupling point ``c =
     position + rotation b``: ``(p - c) × d`` (its length the distance of ``c`` from
@@ -313,8 +276,8 @@ def _residuals_and_jacobians(
     """
     B, legs, n = qs.shape
     per_leg = 3 if platform_directions is None else 6
-    moved_d, moved_p = _moved_axes(types, directions, points, qs, parts)
-    twists = _twists(types, moved_d, moved_p)  # (B, legs, n, 6): the moved twists
+    moved_d, moved_p = axes_at(types, directions, points, qs, parts)
+    twists = leg_twists(types, moved_d, moved_p)  # (B, legs, n, 6): the moved twists
     omega, v = twists[..., :3], twists[..., 3:]
     d, p = moved_d[:, :, -1], moved_p[:, :, -1]  # (B, legs, 3)
     arm = np.einsum("bij,blj->bli", rotation, platform_points)  # R b, (B, legs, 3)
@@ -377,7 +340,7 @@ def _solve(
     count = len(qs)
     rotation = np.tile(np.eye(3), (count, 1, 1))
     damping = np.full(count, 1e-2)
-    parts = twist_parts(_twists(types, directions, points))
+    parts = twist_parts(leg_twists(types, directions, points))
 
     def evaluate(
         b: IntArray, q: FloatArray, x: FloatArray, R: FloatArray
@@ -508,7 +471,7 @@ def _attempts(
         tol,
         iterations,
     )
-    moved_d, moved_p = _moved_axes(types, directions, points, q)
+    moved_d, moved_p = axes_at(types, directions, points, q)
     return [Closure(moved_d[b], moved_p[b], q[b], x[b], R[b], float(err[b])) for b in range(len(q))]
 
 

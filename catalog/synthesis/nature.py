@@ -26,6 +26,7 @@ after it, accidental ones are generally lost.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -33,12 +34,21 @@ import numpy as np
 from numpy.typing import NDArray
 
 from catalog.errors import ManipcatError
-from catalog.geometry import closest_point, joint_nature
-from catalog.kinematics.lie import exp_twist
+from catalog.geometry import closest_point, cross, joint_nature
+from catalog.kinematics.lie import TwistParts, exp_parts, twist_parts
 from catalog.model import Design, parse_design
 from catalog.topology.serial_code import SerialCode, decode, encode
 
-__all__ = ["FAR", "LegAxes", "drawn_axes", "moved", "nature_step", "with_nature"]
+__all__ = [
+    "FAR",
+    "LegAxes",
+    "axes_at",
+    "drawn_axes",
+    "leg_twists",
+    "moved",
+    "nature_step",
+    "with_nature",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -205,20 +215,47 @@ def nature_step(rng: np.random.Generator, axes: LegAxes, joint: int) -> LegAxes:
     return with_nature(axes, joint, 0.0 if stepped < floor else stepped)
 
 
+def leg_twists(types: Sequence[str], directions: FloatArray, points: FloatArray) -> FloatArray:
+    """Unit twists ``[ω; v]`` ``(..., n, 6)`` of the axes ``(..., n, 3)`` of legs of
+    joint ``types``: ``[d; p × d]`` for R, ``[0; d]`` for P."""
+    revolute = np.array([t == "R" for t in types])[:, None]
+    omega = np.where(revolute, directions, 0.0)
+    v = np.where(revolute, cross(points, directions), directions)
+    out: FloatArray = np.concatenate([omega, v], axis=-1)
+    return out
+
+
+def axes_at(
+    types: Sequence[str],
+    directions: FloatArray,
+    points: FloatArray,
+    qs: FloatArray,
+    parts: TwistParts | None = None,
+) -> tuple[FloatArray, FloatArray]:
+    """Every leg's axes at the joint values ``qs`` ``(..., legs, n)`` from the axes at
+    zero (``(..., legs, n, 3)``, or ``(legs, n, 3)`` for all): axis k moved by
+    ``exp(ξ1 q1) ... exp(ξ(k-1) q(k-1))``; ``(..., legs, n, 3)`` each. ``parts``:
+    :func:`~catalog.kinematics.lie.twist_parts` of the axes' twists at zero, when
+    the caller moves the same axes many times."""
+    n = qs.shape[-1]
+    if parts is None:
+        parts = twist_parts(leg_twists(types, directions, points))
+    steps = exp_parts(parts, qs)  # (..., legs, n, 4, 4): every joint's motion at once
+    T = np.broadcast_to(np.eye(4), (*qs.shape[:-1], 4, 4))
+    moved_d = np.empty((*qs.shape, 3))
+    moved_p = np.empty((*qs.shape, 3))
+    for k in range(n):
+        R = T[..., :3, :3]
+        moved_d[..., k, :] = np.einsum("...ij,...j->...i", R, directions[..., k, :])
+        moved_p[..., k, :] = np.einsum("...ij,...j->...i", R, points[..., k, :]) + T[..., :3, 3]
+        T = T @ steps[..., k, :, :]
+    return moved_d, moved_p
+
+
 def moved(axes: LegAxes, q: FloatArray) -> LegAxes:
     """The leg at joint values ``q`` ``(n,)`` (radians for R, metres for P) from its
-    initial configuration: axis ``k`` carried by ``exp(ξ1 q1) ... exp(ξ(k-1) q(k-1))``
-    (product of exponentials of the unit twists ``[d; p × d]``, ``[0; d]``)."""
+    initial configuration (:func:`axes_at`: axis ``k`` carried by ``exp(ξ1 q1) ...
+    exp(ξ(k-1) q(k-1))``, the unit twists those of :func:`leg_twists`)."""
     types, directions, points = axes.arrays()
-    T = np.eye(4)
-    out_d = np.empty_like(directions)
-    out_p = np.empty_like(points)
-    for k, kind in enumerate(types):
-        out_d[k] = T[:3, :3] @ directions[k]
-        out_p[k] = T[:3, :3] @ points[k] + T[:3, 3]
-        if kind == "R":
-            twist = np.concatenate([directions[k], np.cross(points[k], directions[k])])
-        else:
-            twist = np.concatenate([np.zeros(3), directions[k]])
-        T = T @ exp_twist(twist, float(q[k]))
-    return LegAxes.of(types, out_d, out_p)
+    d, p = axes_at(types, directions[None], points[None], np.asarray(q, dtype=np.float64)[None])
+    return LegAxes.of(types, d[0], p[0])
