@@ -143,15 +143,16 @@ def _types_ok(revolute: list[bool], types: frozenset[str]) -> bool:
 
 def _moved_leg(
     rng: np.random.Generator, genome: Genome, requirement: Requirement
-) -> LegAxes | None:
+) -> tuple[LegAxes, SerialCode] | None:
     """The genome's leg with its geometry moved, its relations kept where they are
-    characteristic (:mod:`catalog.synthesis.nature`): half the time one joint's
-    nature ``w`` stepped (a revolute axis moved off along its perpendicular from
-    the origin, prismatic past :data:`~catalog.synthesis.nature.FAR` reaches, or a
-    prismatic joint made a far revolute one), else the leg put at other joint
-    values (:data:`MOVE` radians, or reaches for a P joint, of spread). None when
-    the leg cannot be drawn, a joint's nature has no finite value, or the moved
-    leg has no complete code within the requirement's joint types."""
+    characteristic (:mod:`catalog.synthesis.nature`), and the code read off it:
+    half the time one joint's nature ``w`` stepped (a revolute axis moved off along
+    its perpendicular from the origin, prismatic past
+    :data:`~catalog.synthesis.nature.FAR` reaches, or a prismatic joint made a far
+    revolute one), else the leg put at other joint values (:data:`MOVE` radians, or
+    reaches for a P joint, of spread). None when the leg cannot be drawn, a joint's
+    nature has no finite value, or the moved leg has no complete code within the
+    requirement's joint types."""
     try:
         axes = genome.axes or drawn_axes(genome.code, genome.seed)
     except ManipcatError:
@@ -169,7 +170,7 @@ def _moved_leg(
         [t == "R" for t in moved_axes.types], allowed_types(requirement)
     ):
         return None
-    return moved_axes
+    return moved_axes, code
 
 
 #: the spread of the joint values (radians) a leg is moved by in :func:`_moved_leg`
@@ -195,7 +196,8 @@ def mutate(
         aligned, joint = genome.aligned, genome.aligned_joint
         coupling, own = genome.coupling, genome.own_geometry
         changed = drawn = False  # drawn: the leg's code or seed changed
-        axes = _moved_leg(rng, genome, requirement) if rng.random() < move else None
+        found = _moved_leg(rng, genome, requirement) if rng.random() < move else None
+        axes = None if found is None else found[0]
         if axes is None:
             if rng.random() < rate and len(types) > 1:
                 k = int(rng.integers(0, len(revolute)))
@@ -245,9 +247,8 @@ def mutate(
         if axes is None and rng.random() < rate:  # a parallel set made, changed or undone
             parallel = {k for k in range(len(revolute)) if rng.random() < 0.4}
             drawn = True
-        if axes is not None:
-            code = axes.code()
-            assert code is not None  # _moved_leg checked it
+        if found is not None:
+            code = found[1]
         elif drawn:
             code = _code(rng, revolute, pairs, concurrent, parallel)
         elif changed:
