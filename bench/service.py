@@ -7,8 +7,11 @@ and the latency of ``POST /isomorphism`` through HTTP against the imported
 catalogue: 100 of the imported designs and each seed five times (the slowest
 seeds are named). ``--workers`` sets the import's processes (default one a
 core); ``--count 1000 100000`` runs both sizes; ``--prepare --count 500`` times the
-preparation of one design in one process instead. Figures: docs/SERVICE.md,
-"Speed".
+preparation of one design in one process instead. ``--keep DIR`` keeps each
+SQLite catalogue imported (``DIR/designs-N.db``), and ``--query URL`` times
+``POST /isomorphism`` alone against a catalogue kept so (the query designs are
+the first of the same generated file), to compare two versions of the code on
+one catalogue. Figures: docs/SERVICE.md, "Speed".
 
 The designs are decoded from serial topology codes (distinct topologies with a
 generic geometry), written to a JSON Lines file and imported from it after the
@@ -279,6 +282,12 @@ def main() -> None:
         default="both",
         help="imports with the finite-mobility check on, off, or both",
     )
+    parser.add_argument("--keep", metavar="DIR", help="keep each SQLite catalogue imported in DIR")
+    parser.add_argument(
+        "--query",
+        metavar="URL",
+        help="time POST /isomorphism alone against the catalogue at URL (one kept so)",
+    )
     args = parser.parse_args()
     print(
         f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
@@ -290,8 +299,37 @@ def main() -> None:
     if args.prepare:
         preparing(args.count[0])
         return
+    if args.query:
+        query_only(args.query, args.queries)
+        return
     for count in args.count:
         run(count, args)
+
+
+def print_latency(label: str, url: str, data: Path, queries: int, stored: int) -> None:
+    """The figures of :func:`query_latency`, printed."""
+    samples, per_seed = query_latency(url, data, queries)
+    ms = sorted(s * 1e3 for s in samples)
+    p95 = ms[min(len(ms) - 1, round(0.95 * (len(ms) - 1)))]
+    print(
+        f"  {label:10s} POST /isomorphism over HTTP, {stored} designs, "
+        f"{len(ms)} queries: median {statistics.median(ms):.1f} ms, "
+        f"p95 {p95:.1f} ms"
+    )
+    slowest = sorted(per_seed.items(), key=lambda kv: -kv[1])[:4]
+    print(
+        "    slowest seeds (median): "
+        + ", ".join(f"{name} {t * 1e3:.1f} ms" for name, t in slowest)
+    )
+
+
+def query_only(url: str, queries: int) -> None:
+    """``POST /isomorphism`` against a kept catalogue (``--query``), the queries the
+    first ``queries`` designs of the generated file."""
+    with tempfile.TemporaryDirectory() as folder:
+        data = Path(folder) / "designs.jsonl"
+        write_documents(data, queries)
+        print_latency("kept", url, data, queries, Repository(make_engine(url)).count())
 
 
 def run(count: int, args: argparse.Namespace) -> None:
@@ -300,7 +338,15 @@ def run(count: int, args: argparse.Namespace) -> None:
         write_documents(data, count)
         size = data.stat().st_size / 2**20
         print(f"{count} designs, {size:.1f} MiB of JSON Lines, workers {args.workers or 'auto'}")
-        backends = [("SQLite", lambda: f"sqlite:///{folder}/{secrets.token_hex(4)}.db")]
+        kept = Path(args.keep) if args.keep else Path(folder)
+        kept.mkdir(parents=True, exist_ok=True)
+
+        def sqlite_url() -> str:
+            name = f"designs-{count}.db" if args.keep else f"{secrets.token_hex(4)}.db"
+            (kept / name).unlink(missing_ok=True)
+            return f"sqlite:///{kept / name}"
+
+        backends = [("SQLite", sqlite_url)]
         if not args.no_postgres:
             backends.append(("PostgreSQL", postgres_database))
         for label, make in backends:
@@ -315,19 +361,7 @@ def run(count: int, args: argparse.Namespace) -> None:
                     f"designs/s ({elapsed:.1f} s); peak RSS {own:.0f} MiB, a worker {child:.0f} MiB"
                 )
                 if finite or args.finite == "off":
-                    samples, per_seed = query_latency(url, data, args.queries)
-                    ms = sorted(s * 1e3 for s in samples)
-                    p95 = ms[min(len(ms) - 1, round(0.95 * (len(ms) - 1)))]
-                    print(
-                        f"  {label:10s} POST /isomorphism over HTTP, {stored + 33} designs, "
-                        f"{len(ms)} queries: median {statistics.median(ms):.1f} ms, "
-                        f"p95 {p95:.1f} ms"
-                    )
-                    slowest = sorted(per_seed.items(), key=lambda kv: -kv[1])[:4]
-                    print(
-                        "    slowest seeds (median): "
-                        + ", ".join(f"{name} {t * 1e3:.1f} ms" for name, t in slowest)
-                    )
+                    print_latency(label, url, data, args.queries, stored + 33)
                 if label == "PostgreSQL":
                     drop_postgres(url)
 
