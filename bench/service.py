@@ -11,7 +11,10 @@ preparation of one design in one process instead. ``--keep DIR`` keeps each
 SQLite catalogue imported (``DIR/designs-N.db``), and ``--query URL`` times
 ``POST /isomorphism`` alone against a catalogue kept so (the query designs are
 the first of the same generated file), to compare two versions of the code on
-one catalogue. Figures: docs/SERVICE.md, "Speed".
+one catalogue. The service answers from a process of its own (``manipcat
+serve``), as it is deployed; ``--server thread`` runs it in a thread of the
+benchmark's interpreter instead, the way figures before 2026-12-22 were taken.
+Figures: docs/SERVICE.md, "Speed".
 
 The designs are decoded from serial topology codes (distinct topologies with a
 generic geometry), written to a JSON Lines file and imported from it after the
@@ -46,6 +49,7 @@ import resource
 import secrets
 import socket
 import statistics
+import subprocess
 import sys
 import tempfile
 import threading
@@ -136,27 +140,57 @@ def create_app(settings: Settings) -> Any:
 
 
 @contextmanager
-def serving(url: str) -> Iterator[httpx.Client]:
-    """The service on the catalogue ``url`` (uvicorn on a free loopback port, in a
-    thread), and a client of it; the server stops on leaving."""
+def serving(url: str, server: str = "process") -> Iterator[httpx.Client]:
+    """The service on the catalogue ``url`` on a free loopback port, and a client of
+    it; the server stops on leaving. ``server="process"``: ``manipcat serve`` in a
+    process of its own, as the service is deployed; ``"thread"``: uvicorn in a
+    thread of this interpreter, where the client's own work competes with the
+    server's for the interpreter."""
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
-    app = create_app(Settings(database_url=url, seed_on_start=False))
-    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
-    while not server.started:
-        time.sleep(0.02)
+    base = f"http://127.0.0.1:{port}"
+    if server == "thread":
+        app = create_app(Settings(database_url=url, seed_on_start=False))
+        uv = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
+        thread = threading.Thread(target=uv.run, daemon=True)
+        thread.start()
+        while not uv.started:
+            time.sleep(0.02)
+        try:
+            with httpx.Client(base_url=base, timeout=60) as client:
+                yield client
+        finally:
+            uv.should_exit = True
+            thread.join()
+        return
+    command = [sys.executable, "-m", "catalog.cli", "serve", "--port", str(port)]
+    env = {**os.environ, "MANIPCAT_DATABASE_URL": url, "MANIPCAT_SEED_ON_START": "false"}
+    process = subprocess.Popen(
+        command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
     try:
-        with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=60) as client:
+        with httpx.Client(base_url=base, timeout=60) as client:
+            for _ in range(600):
+                if process.poll() is not None:
+                    raise RuntimeError(f"the service exited ({process.returncode})")
+                try:
+                    if client.get("/health").status_code == 200:
+                        break
+                except httpx.TransportError:
+                    pass
+                time.sleep(0.05)
+            else:
+                raise RuntimeError("the service did not answer within 30 s")
             yield client
     finally:
-        server.should_exit = True
-        thread.join()
+        process.terminate()
+        process.wait(timeout=30)
 
 
-def query_latency(url: str, path: Path, queries: int) -> tuple[list[float], dict[str, float]]:
+def query_latency(
+    url: str, path: Path, queries: int, server: str
+) -> tuple[list[float], dict[str, float]]:
     """``POST /isomorphism`` (topology level) over HTTP: the seconds of each query
     of ``queries`` designs of ``path`` and of each seed five times, and the median
     per seed."""
@@ -164,7 +198,7 @@ def query_latency(url: str, path: Path, queries: int) -> tuple[list[float], dict
         docs = [json.loads(line) for line in itertools.islice(lines, queries)]
     samples = []
     per_seed: dict[str, float] = {}
-    with serving(url) as client:
+    with serving(url, server) as client:
 
         def ask(doc: dict[str, Any]) -> float:
             start = time.perf_counter()
@@ -288,6 +322,12 @@ def main() -> None:
         metavar="URL",
         help="time POST /isomorphism alone against the catalogue at URL (one kept so)",
     )
+    parser.add_argument(
+        "--server",
+        choices=["process", "thread"],
+        default="process",
+        help="serve the queries from a process of its own (as deployed) or a thread of this one",
+    )
     args = parser.parse_args()
     print(
         f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
@@ -300,15 +340,15 @@ def main() -> None:
         preparing(args.count[0])
         return
     if args.query:
-        query_only(args.query, args.queries)
+        query_only(args.query, args.queries, args.server)
         return
     for count in args.count:
         run(count, args)
 
 
-def print_latency(label: str, url: str, data: Path, queries: int, stored: int) -> None:
+def print_latency(label: str, url: str, data: Path, queries: int, stored: int, server: str) -> None:
     """The figures of :func:`query_latency`, printed."""
-    samples, per_seed = query_latency(url, data, queries)
+    samples, per_seed = query_latency(url, data, queries, server)
     ms = sorted(s * 1e3 for s in samples)
     p95 = ms[min(len(ms) - 1, round(0.95 * (len(ms) - 1)))]
     print(
@@ -323,13 +363,13 @@ def print_latency(label: str, url: str, data: Path, queries: int, stored: int) -
     )
 
 
-def query_only(url: str, queries: int) -> None:
+def query_only(url: str, queries: int, server: str) -> None:
     """``POST /isomorphism`` against a kept catalogue (``--query``), the queries the
     first ``queries`` designs of the generated file."""
     with tempfile.TemporaryDirectory() as folder:
         data = Path(folder) / "designs.jsonl"
         write_documents(data, queries)
-        print_latency("kept", url, data, queries, Repository(make_engine(url)).count())
+        print_latency("kept", url, data, queries, Repository(make_engine(url)).count(), server)
 
 
 def run(count: int, args: argparse.Namespace) -> None:
@@ -361,7 +401,7 @@ def run(count: int, args: argparse.Namespace) -> None:
                     f"designs/s ({elapsed:.1f} s); peak RSS {own:.0f} MiB, a worker {child:.0f} MiB"
                 )
                 if finite or args.finite == "off":
-                    print_latency(label, url, data, args.queries, stored + 33)
+                    print_latency(label, url, data, args.queries, stored + 33, args.server)
                 if label == "PostgreSQL":
                     drop_postgres(url)
 

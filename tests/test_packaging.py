@@ -39,6 +39,8 @@ DEVELOPMENT = ("tests", "bench")
 #: dependencies that no module imports but a dependency needs for what the project calls
 INDIRECT = {
     "scipy": "networkx.graph_edit_distance (catalog.isomorphism.similarity) imports it",
+    "httptools": "manipcat serve's uvicorn parses HTTP with it when installed (http='auto')",
+    "uvloop": "manipcat serve's uvicorn runs its event loop on it when installed (loop='auto')",
 }
 
 
