@@ -142,47 +142,58 @@ def create_app(settings: Settings) -> Any:
 @contextmanager
 def serving(url: str, server: str = "process") -> Iterator[httpx.Client]:
     """The service on the catalogue ``url`` on a free loopback port, and a client of
-    it; the server stops on leaving. ``server="process"``: ``manipcat serve`` in a
-    process of its own, as the service is deployed; ``"thread"``: uvicorn in a
-    thread of this interpreter, where the client's own work competes with the
-    server's for the interpreter."""
+    it once ``/health`` answers; the server stops on leaving. ``server="process"``:
+    ``manipcat serve`` in a process of its own, as the service is deployed;
+    ``"thread"``: uvicorn in a thread of this interpreter, where the client's own
+    work competes with the server's for the interpreter."""
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
-    base = f"http://127.0.0.1:{port}"
-    if server == "thread":
-        app = create_app(Settings(database_url=url, seed_on_start=False))
-        uv = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
-        thread = threading.Thread(target=uv.run, daemon=True)
-        thread.start()
-        while not uv.started:
-            time.sleep(0.02)
-        try:
-            with httpx.Client(base_url=base, timeout=60) as client:
-                yield client
-        finally:
-            uv.should_exit = True
-            thread.join()
-        return
+    started = _server_thread if server == "thread" else _server_process
+    with (
+        started(url, port) as running,
+        httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=60) as client,
+    ):
+        for _ in range(600):
+            if not running():
+                raise RuntimeError("the service stopped before it answered")
+            try:
+                if client.get("/health").status_code == 200:
+                    break
+            except httpx.TransportError:
+                pass
+            time.sleep(0.05)
+        else:
+            raise RuntimeError("the service did not answer within 30 s")
+        yield client
+
+
+@contextmanager
+def _server_thread(url: str, port: int) -> Iterator[Callable[[], bool]]:
+    """uvicorn serving the catalogue ``url`` on ``port`` in a thread; yields whether
+    it still runs."""
+    app = create_app(Settings(database_url=url, seed_on_start=False))
+    uv = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
+    thread = threading.Thread(target=uv.run, daemon=True)
+    thread.start()
+    try:
+        yield thread.is_alive
+    finally:
+        uv.should_exit = True
+        thread.join()
+
+
+@contextmanager
+def _server_process(url: str, port: int) -> Iterator[Callable[[], bool]]:
+    """``manipcat serve`` of the catalogue ``url`` on ``port``, its output dropped;
+    yields whether it still runs."""
     command = [sys.executable, "-m", "catalog.cli", "serve", "--port", str(port)]
     env = {**os.environ, "MANIPCAT_DATABASE_URL": url, "MANIPCAT_SEED_ON_START": "false"}
     process = subprocess.Popen(
         command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
     )
     try:
-        with httpx.Client(base_url=base, timeout=60) as client:
-            for _ in range(600):
-                if process.poll() is not None:
-                    raise RuntimeError(f"the service exited ({process.returncode})")
-                try:
-                    if client.get("/health").status_code == 200:
-                        break
-                except httpx.TransportError:
-                    pass
-                time.sleep(0.05)
-            else:
-                raise RuntimeError("the service did not answer within 30 s")
-            yield client
+        yield lambda: process.poll() is None
     finally:
         process.terminate()
         process.wait(timeout=30)

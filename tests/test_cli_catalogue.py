@@ -452,13 +452,14 @@ def test_serve_runs_uvicorn_with_the_settings(
 def test_serve_takes_the_compiled_http_parser_and_event_loop() -> None:
     """``manipcat serve`` leaves uvicorn's choices at auto: with the install's
     httptools and uvloop it parses HTTP with httptools and loops on uvloop (not the
-    pure-Python h11 and asyncio's loop)."""
+    pure-Python h11 and asyncio's loop; uvloop is not installed on Windows)."""
     import uvicorn
 
     config = uvicorn.Config("service.app:create_app", factory=True)
     config.load()
     assert config.http_protocol_class.__name__ == "HttpToolsProtocol"
-    assert config.get_loop_factory().__module__.split(".")[0] == "uvloop"
+    loop = "asyncio" if sys.platform == "win32" else "uvloop"
+    assert config.get_loop_factory().__module__.split(".")[0] == loop
 
 
 def test_the_catalogue_imports_no_web_code() -> None:

@@ -197,7 +197,7 @@ def mutate(
         coupling, own = genome.coupling, genome.own_geometry
         changed = drawn = False  # drawn: the leg's code or seed changed
         found = _moved_leg(rng, genome, requirement) if rng.random() < move else None
-        axes = None if found is None else found[0]
+        axes, moved_code = found if found is not None else (None, None)
         if axes is None:
             if rng.random() < rate and len(types) > 1:
                 k = int(rng.integers(0, len(revolute)))
@@ -247,8 +247,8 @@ def mutate(
         if axes is None and rng.random() < rate:  # a parallel set made, changed or undone
             parallel = {k for k in range(len(revolute)) if rng.random() < 0.4}
             drawn = True
-        if found is not None:
-            code = found[1]
+        if moved_code is not None:
+            code = moved_code
         elif drawn:
             code = _code(rng, revolute, pairs, concurrent, parallel)
         elif changed:
