@@ -4,8 +4,8 @@ Prints bulk-import throughput (designs per second, with analysis, canonical
 forms and classes) on SQLite and PostgreSQL, with and without the finite check,
 the peak resident memory of the importing process and of one import worker,
 and the latency of ``POST /isomorphism`` through HTTP against the imported
-catalogue: 100 of the imported designs and each seed five times (the slowest
-seeds are named). ``--workers`` sets the import's processes (default one a
+catalogue: 100 of the imported designs and each seed 20 times (how many seeds
+answer at a p95 of 10 ms or more, and the slowest seeds, are printed). ``--workers`` sets the import's processes (default one a
 core); ``--count 1000 100000`` runs both sizes; ``--prepare --count 500`` times the
 preparation of one design in one process instead. ``--keep DIR`` keeps each
 SQLite catalogue imported (``DIR/designs-N.db``), and ``--query URL`` times
@@ -72,6 +72,9 @@ from catalog.resources import serroblib_dir
 from catalog.settings import Settings
 from catalog.store import Repository, make_engine, seeds_dir, upgrade
 from catalog.topology.serial_code import decode, enumerate_codes
+
+#: the timed queries of each seed (after an untimed one)
+SEED_REPEAT = 20
 
 POSTGRES = os.environ.get(
     "MANIPCAT_BENCH_POSTGRES", "postgresql+psycopg://postgres@127.0.0.1/postgres"
@@ -201,14 +204,14 @@ def _server_process(url: str, port: int) -> Iterator[Callable[[], bool]]:
 
 def query_latency(
     url: str, path: Path, queries: int, server: str
-) -> tuple[list[float], dict[str, float]]:
+) -> tuple[list[float], dict[str, list[float]]]:
     """``POST /isomorphism`` (topology level) over HTTP: the seconds of each query
-    of ``queries`` designs of ``path`` and of each seed five times, and the median
-    per seed."""
+    of ``queries`` designs of ``path`` and of each seed ``SEED_REPEAT`` times (after
+    one untimed), and the times of each seed."""
     with path.open(encoding="utf-8") as lines:
         docs = [json.loads(line) for line in itertools.islice(lines, queries)]
     samples = []
-    per_seed: dict[str, float] = {}
+    per_seed: dict[str, list[float]] = {}
     with serving(url, server) as client:
 
         def ask(doc: dict[str, Any]) -> float:
@@ -221,24 +224,35 @@ def query_latency(
 
         for doc in docs:
             samples.append(ask(doc))
-        for doc in seed_documents():
+        seeds = list(seed_documents())
+        for doc in seeds:
             ask(doc)
-            times = [ask(doc) for _ in range(5)]
-            samples += times
-            per_seed[doc["name"]] = statistics.median(times)
+            per_seed[doc["name"]] = []
+        # round by round, every seed once a round: a moment of the machine's own
+        # slowness falls on a query of each seed rather than on all of one seed's
+        for _ in range(SEED_REPEAT):
+            for doc in seeds:
+                took = ask(doc)
+                samples.append(took)
+                per_seed[doc["name"]].append(took)
     return samples, per_seed
+
+
+def percentiles_ms(seconds: list[float]) -> tuple[float, float]:
+    """The median and 95th percentile (nearest rank) of timings in seconds, in ms."""
+    ms = sorted(s * 1e3 for s in seconds)
+    return statistics.median(ms), ms[min(len(ms) - 1, round(0.95 * (len(ms) - 1)))]
 
 
 def median_ms(call: Callable[[], object], repeat: int) -> tuple[float, float]:
     """The median and 95th percentile of ``repeat`` timed calls (one untimed first), ms."""
     call()
-    ms = []
+    seconds = []
     for _ in range(repeat):
         start = time.perf_counter()
         call()
-        ms.append((time.perf_counter() - start) * 1e3)
-    ms.sort()
-    return statistics.median(ms), ms[min(len(ms) - 1, round(0.95 * (len(ms) - 1)))]
+        seconds.append(time.perf_counter() - start)
+    return percentiles_ms(seconds)
 
 
 def preparing(count: int) -> None:
@@ -360,17 +374,18 @@ def main() -> None:
 def print_latency(label: str, url: str, data: Path, queries: int, stored: int, server: str) -> None:
     """The figures of :func:`query_latency`, printed."""
     samples, per_seed = query_latency(url, data, queries, server)
-    ms = sorted(s * 1e3 for s in samples)
-    p95 = ms[min(len(ms) - 1, round(0.95 * (len(ms) - 1)))]
+    median, p95 = percentiles_ms(samples)
     print(
         f"  {label:10s} POST /isomorphism over HTTP, {stored} designs, "
-        f"{len(ms)} queries: median {statistics.median(ms):.1f} ms, "
-        f"p95 {p95:.1f} ms"
+        f"{len(samples)} queries: median {median:.1f} ms, p95 {p95:.1f} ms"
     )
-    slowest = sorted(per_seed.items(), key=lambda kv: -kv[1])[:4]
+    seeds = {name: percentiles_ms(times) for name, times in per_seed.items()}
+    slowest = sorted(seeds.items(), key=lambda kv: -kv[1][1])
+    over = sum(1 for _, (_, p) in slowest if p >= 10.0)
     print(
-        "    slowest seeds (median): "
-        + ", ".join(f"{name} {t * 1e3:.1f} ms" for name, t in slowest)
+        f"    seeds ({SEED_REPEAT} queries each), p95 of 10 ms or more: {over} of {len(seeds)}; "
+        "slowest (median / p95): "
+        + ", ".join(f"{name} {m:.1f} / {p:.1f} ms" for name, (m, p) in slowest[:4])
     )
 
 

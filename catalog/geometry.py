@@ -28,6 +28,7 @@ import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
+from itertools import compress
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -1111,8 +1112,25 @@ def _clusters(candidates: list[FloatArray], radius: float) -> list[list[FloatArr
 
     Beyond a few clusters their first candidates are hashed into a :class:`_Grid` of
     cells of ``2 * radius``, so that a candidate is compared with the clusters near
-    it only: O(K) for K candidates, the clusters the same as comparing with all.
+    it only: O(K) for K candidates, the clusters the same as comparing with all. Up to
+    :data:`_SMALL_SET` candidates the distances of every pair are taken at once and
+    the candidates placed by reading them.
     """
+    if len(candidates) <= _SMALL_SET:
+        x = np.array(candidates).reshape(-1, 3)
+        gap = x[:, None, :] - x[None, :, :]
+        near = (np.sqrt(np.einsum("ijk,ijk->ij", gap, gap)) <= radius).tolist()
+        firsts: list[int] = []
+        placed: list[list[FloatArray]] = []
+        for i, row in enumerate(near):
+            for k, first in enumerate(firsts):
+                if row[first]:
+                    placed[k].append(candidates[i])
+                    break
+            else:
+                firsts.append(i)
+                placed.append([candidates[i]])
+        return placed
     clusters: list[list[FloatArray]] = []
     grid: _Grid | None = None
     for x in candidates:
@@ -1216,6 +1234,7 @@ def concurrent_groups(
     def members(xs: list[FloatArray]) -> list[SetKey]:
         """The lines and points within ``tol.length`` of each point of ``xs``."""
         out: list[SetKey] = []
+        line_index, point_index = range(len(n)), range(len(q))
         for start in range(0, len(xs), block):
             x = np.array(xs[start : start + block])[:, None, :]
             none: list[list[bool]] = [[]] * len(x)
@@ -1223,10 +1242,7 @@ def concurrent_groups(
             at_points = (_norms(q - x) <= length).tolist() if len(q) else none
             for line_in, point_in in zip(on_lines, at_points, strict=True):
                 out.append(
-                    (
-                        tuple(i for i, near in enumerate(line_in) if near),
-                        tuple(k for k, near in enumerate(point_in) if near),
-                    )
+                    (tuple(compress(line_index, line_in)), tuple(compress(point_index, point_in)))
                 )
         return out
 

@@ -60,6 +60,7 @@ from sqlalchemy import (
     ColumnElement,
     Engine,
     Insert,
+    Select,
     Table,
     Text,
     and_,
@@ -764,14 +765,9 @@ class Repository:
     def candidates(self, level: str, key: str) -> Candidates:
         """The designs whose key at ``level`` (as :meth:`by_key`) is ``key``, as a search
         reads them: id, name and canonical forms, oldest first."""
-        column = _key_column(level)
-        stmt = (
-            select(DesignRow.id, DesignRow.name, DesignRow.forms)
-            .where(column == key)
-            .order_by(DesignRow.created_at, DesignRow.id)
-        )
-        with self._read() as session:
-            return [Candidate(i, n, f, self) for i, n, f in session.execute(stmt)]
+        stmt = _candidates_select(_key_column(level).key)
+        with self.engine.connect() as connection:  # a plain read: no session to set up
+            return [Candidate(i, n, f, self) for i, n, f in connection.execute(stmt, {"key": key})]
 
     # jobs
 
@@ -1011,6 +1007,17 @@ def _queued_job(session: Session, job_id: str) -> JobRow:
             [Problem("status", f"the job is {row.status}, not queued")],
         )
     return row
+
+
+@lru_cache(maxsize=8)
+def _candidates_select(column: str) -> Select[tuple[str, str, dict[str, Any] | None]]:
+    """The read of :meth:`Repository.candidates` on the key ``column`` (its name), the
+    key bound as ``key``: built once a column, not at every search."""
+    return (
+        select(DesignRow.id, DesignRow.name, DesignRow.forms)
+        .where(getattr(DesignRow, column) == bindparam("key"))
+        .order_by(DesignRow.created_at, DesignRow.id)
+    )
 
 
 def _key_column(level: str) -> InstrumentedAttribute[str]:
