@@ -529,7 +529,7 @@ def _refine(
             if not count:
                 continue
             touched = _touched(count, cell, size)
-            for c in sorted(touched):
+            for c in sorted(touched) if len(touched) > 1 else touched:
                 hit = touched[c]
                 z = size[c]
                 groups: dict[int, list[int]] = {}
@@ -601,19 +601,38 @@ def _split_by_vertex(
     not joined to ``w`` first. Returns the number of cells."""
     n = len(lab)
     for adj in adjacency:
-        touched = _touched(adj[w], cell, size)
-        for c in sorted(touched):
+        touched: dict[int, list[int]] = {}  # _touched(adj[w], cell, size), inline
+        for v in adj[w]:
+            c = cell[v]
+            if size[c] > 1:
+                hit = touched.get(c)
+                if hit is None:
+                    touched[c] = [v]
+                else:
+                    hit.append(v)
+        if not touched:
+            continue
+        for c in sorted(touched) if len(touched) > 1 else touched:
             hit = touched[c]
             z = size[c]
             k = len(hit)
             if k == z:
                 continue
-            joined = set(hit)
-            lab[c : c + z - k] = [v for v in lab[c : c + z] if v not in joined]
-            start = c + z - k
-            lab[start : c + z] = hit
-            for v in hit:
+            end = c + z
+            start = end - k
+            if k == 1:
+                v = hit[0]
+                rest = lab[c:end]
+                rest.remove(v)
+                lab[c:start] = rest
+                lab[start] = v
                 cell[v] = start
+            else:
+                joined = set(hit)
+                lab[c:start] = [v for v in lab[c:end] if v not in joined]
+                lab[start:end] = hit
+                for v in hit:
+                    cell[v] = start
             size[c] = z - k
             size[start] = k
             trace.extend((c, 2, 0, z - k, 1, k))
