@@ -148,7 +148,7 @@ def cross(a: ArrayLike, b: ArrayLike) -> FloatArray:
     """
     u = np.asarray(a, dtype=np.float64)
     v = np.asarray(b, dtype=np.float64)
-    shape = u.shape if u.shape == v.shape else np.broadcast_shapes(u.shape, v.shape)
+    shape = u.shape if u.shape == v.shape else np.broadcast(u, v).shape
     out = np.empty(shape, dtype=np.float64)
     u0, u1, u2 = u[..., 0], u[..., 1], u[..., 2]
     v0, v1, v2 = v[..., 0], v[..., 1], v[..., 2]
