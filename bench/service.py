@@ -5,9 +5,10 @@ forms and classes) on SQLite and PostgreSQL, with and without the finite check,
 the peak resident memory of the importing process and of one import worker,
 and the latency of ``POST /isomorphism`` through HTTP against the imported
 catalogue: 100 of the imported designs and each seed 20 times (how many seeds
-answer at a p95 of 10 ms or more, and the slowest seeds, are printed). ``--workers`` sets the import's processes (default one a
-core); ``--count 1000 100000`` runs both sizes; ``--prepare --count 500`` times the
-preparation of one design in one process instead. ``--keep DIR`` keeps each
+answer at a p95 of 10 ms or more, and the slowest seeds, are printed).
+``--workers`` sets the import's processes (default one a core); ``--count 1000
+100000`` runs both sizes; ``--prepare --count 500`` times the preparation of one
+design in one process instead. ``--keep DIR`` keeps each
 SQLite catalogue imported (``DIR/designs-N.db``), and ``--query URL`` times
 ``POST /isomorphism`` alone against a catalogue kept so (the query designs are
 the first of the same generated file), to compare two versions of the code on
