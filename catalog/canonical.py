@@ -601,15 +601,7 @@ def _split_by_vertex(
     not joined to ``w`` first. Returns the number of cells."""
     n = len(lab)
     for adj in adjacency:
-        touched: dict[int, list[int]] = {}  # _touched(adj[w], cell, size), inline
-        for v in adj[w]:
-            c = cell[v]
-            if size[c] > 1:
-                hit = touched.get(c)
-                if hit is None:
-                    touched[c] = [v]
-                else:
-                    hit.append(v)
+        touched = _touched(adj[w], cell, size)
         if not touched:
             continue
         for c in sorted(touched) if len(touched) > 1 else touched:
