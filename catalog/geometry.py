@@ -786,7 +786,8 @@ _SCAN = 16
 a :class:`_Grid` of their positions finds the few near a new member."""
 
 _SMALL_SET = 64
-"""Up to this many directions :func:`parallel_groups` compares every pair at once."""
+"""Up to this many directions :func:`parallel_groups` compares every pair at once, and
+up to this many candidate points :func:`_clusters` does."""
 
 
 class _Grid:
