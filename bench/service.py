@@ -8,13 +8,13 @@ catalogue: 100 of the imported designs and each seed 20 times (how many seeds
 answer at a p95 of 10 ms or more, and the slowest seeds, are printed).
 ``--workers`` sets the import's processes (default one a core); ``--count 1000
 100000`` runs both sizes; ``--prepare --count 500`` times the preparation of one
-design in one process instead. ``--keep DIR`` keeps each
-SQLite catalogue imported (``DIR/designs-N.db``), and ``--query URL`` times
-``POST /isomorphism`` alone against a catalogue kept so (the query designs are
-the first of the same generated file), to compare two versions of the code on
-one catalogue. The service answers from a process of its own (``manipcat
-serve``), as it is deployed; ``--server thread`` runs it in a thread of the
-benchmark's interpreter instead, the way figures before 2026-12-22 were taken.
+design in one process instead. ``--keep DIR`` keeps each SQLite catalogue
+imported (``DIR/designs-N.db``), and ``--query URL`` times ``POST /isomorphism``
+alone against a catalogue kept so (the query designs are the first of the same
+generated file), to compare two versions of the code on one catalogue. The
+service answers from a process of its own (``manipcat serve``), as it is
+deployed; ``--server thread`` runs it in a thread of the benchmark's interpreter
+instead, the way figures before 2026-12-22 were taken.
 Figures: docs/SERVICE.md, "Speed".
 
 The designs are decoded from serial topology codes (distinct topologies with a

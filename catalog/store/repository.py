@@ -765,7 +765,7 @@ class Repository:
     def candidates(self, level: str, key: str) -> Candidates:
         """The designs whose key at ``level`` (as :meth:`by_key`) is ``key``, as a search
         reads them: id, name and canonical forms, oldest first."""
-        stmt = _candidates_select(_key_column(level).key)
+        stmt = _candidates_select(level)
         with self.engine.connect() as connection:  # a plain read: no session to set up
             return [Candidate(i, n, f, self) for i, n, f in connection.execute(stmt, {"key": key})]
 
@@ -1009,13 +1009,14 @@ def _queued_job(session: Session, job_id: str) -> JobRow:
     return row
 
 
-@lru_cache(maxsize=8)
-def _candidates_select(column: str) -> Select[tuple[str, str, dict[str, Any] | None]]:
-    """The read of :meth:`Repository.candidates` on the key ``column`` (its name), the
-    key bound as ``key``: built once a column, not at every search."""
+@lru_cache(maxsize=16)
+def _candidates_select(level: str) -> Select[tuple[str, str, dict[str, Any] | None]]:
+    """The read of :meth:`Repository.candidates` on the key column of ``level`` (as
+    :func:`_key_column` names it), the key bound as ``key``: built once a level, not
+    at every search."""
     return (
         select(DesignRow.id, DesignRow.name, DesignRow.forms)
-        .where(getattr(DesignRow, column) == bindparam("key"))
+        .where(_key_column(level) == bindparam("key"))
         .order_by(DesignRow.created_at, DesignRow.id)
     )
 
