@@ -42,6 +42,7 @@ and analysis JSON decoded for every design) to return the same summaries.
 from __future__ import annotations
 
 import argparse
+import http.client
 import itertools
 import json
 import os
@@ -56,7 +57,7 @@ import tempfile
 import threading
 import time
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import closing, contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -203,6 +204,9 @@ def _server_process(url: str, port: int) -> Iterator[Callable[[], bool]]:
         process.wait(timeout=30)
 
 
+JSON_HEADERS = {"Content-Type": "application/json"}
+
+
 def query_latency(
     url: str, path: Path, queries: int, server: str
 ) -> tuple[list[float], dict[str, list[float]]]:
@@ -214,28 +218,36 @@ def query_latency(
     samples = []
     per_seed: dict[str, list[float]] = {}
     with serving(url, server) as client:
+        # the queries go on one kept-alive connection of the standard library's client,
+        # each body encoded before its clock starts: the figures are the service's and
+        # the loopback's, not a client library's own work (httpx adds about 1 ms)
+        address = client.base_url
+        with closing(http.client.HTTPConnection(address.host, address.port, timeout=60)) as link:
 
-        def ask(doc: dict[str, Any]) -> float:
-            start = time.perf_counter()
-            result = client.post("/isomorphism", json={"design": doc, "level": "topology"})
-            took = time.perf_counter() - start
-            assert result.status_code == 200, result.text
-            assert result.json()["results"], doc["name"]
-            return took
+            def ask(doc: dict[str, Any]) -> float:
+                body = json.dumps({"design": doc, "level": "topology"}).encode()
+                start = time.perf_counter()
+                link.request("POST", "/isomorphism", body, JSON_HEADERS)
+                response = link.getresponse()
+                answer = response.read()
+                took = time.perf_counter() - start
+                assert response.status == 200, answer
+                assert json.loads(answer)["results"], doc["name"]
+                return took
 
-        for doc in docs:
-            samples.append(ask(doc))
-        seeds = list(seed_documents())
-        for doc in seeds:
-            ask(doc)
-            per_seed[doc["name"]] = []
-        # round by round, every seed once a round: a moment of the machine's own
-        # slowness falls on a query of each seed rather than on all of one seed's
-        for _ in range(SEED_REPEAT):
+            for doc in docs:
+                samples.append(ask(doc))
+            seeds = list(seed_documents())
             for doc in seeds:
-                took = ask(doc)
-                samples.append(took)
-                per_seed[doc["name"]].append(took)
+                ask(doc)
+                per_seed[doc["name"]] = []
+            # round by round, every seed once a round: a moment of the machine's own
+            # slowness falls on a query of each seed rather than on all of one seed's
+            for _ in range(SEED_REPEAT):
+                for doc in seeds:
+                    took = ask(doc)
+                    samples.append(took)
+                    per_seed[doc["name"]].append(took)
     return samples, per_seed
 
 
