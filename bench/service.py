@@ -5,7 +5,10 @@ forms and classes) on SQLite and PostgreSQL, with and without the finite check,
 the peak resident memory of the importing process and of one import worker,
 and the latency of ``POST /isomorphism`` through HTTP against the imported
 catalogue: 100 of the imported designs and each seed 20 times (how many seeds
-answer at a p95 of 10 ms or more, and the slowest seeds, are printed).
+answer at a p95 of 10 ms or more, and the slowest seeds, are printed), on one
+kept-alive connection of the standard library's ``http.client``, each body
+encoded before its clock starts (before 2026-12-22 the client was httpx, whose
+own work added about 1 ms a query).
 ``--workers`` sets the import's processes (default one a core); ``--count 1000
 100000`` runs both sizes; ``--prepare --count 500`` times the preparation of one
 design in one process instead. ``--keep DIR`` keeps each SQLite catalogue
