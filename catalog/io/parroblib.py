@@ -75,7 +75,7 @@ from catalog.io.serroblib import (
     symbol_kind,
 )
 from catalog.kinematics.lie import skew
-from catalog.kinematics.linalg import damped_step
+from catalog.kinematics.linalg import DAMPING_LIMIT, DAMPING_START, damped_step, next_damping
 from catalog.kinematics.motion import Mobility, MobilityOptions, analyze_mobility
 from catalog.parallel import ordered_map, pool_size, process_pool
 
@@ -764,7 +764,7 @@ def close_loops(
     """
     pose = tuple(c for c in _POSE_COORDINATES[motion] if not level or c < 3)
     rotation = np.eye(3)
-    damping = 1e-2
+    damping = DAMPING_START
     r, J = _residual_and_jacobian(joints, bases, points, directions, qs, position, rotation, pose)
     cost = float(r @ r)
     for _ in range(iterations):
@@ -775,13 +775,12 @@ def close_loops(
         trial = step_pose(qs, position, rotation, step, pose)
         r_new, J_new = _residual_and_jacobian(joints, bases, points, directions, *trial, pose)
         new_cost = float(r_new @ r_new)
-        if new_cost < cost:
+        better = new_cost < cost
+        if better:
             (qs, position, rotation), r, J, cost = trial, r_new, J_new, new_cost
-            damping = max(damping * 0.2, 1e-14)
-        else:
-            damping *= 10.0
-            if damping > 1e8:
-                return None
+        damping = float(next_damping(damping, better))
+        if damping > DAMPING_LIMIT:
+            return None
     return None
 
 

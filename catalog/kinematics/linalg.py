@@ -164,3 +164,19 @@ def damped_step(M: FloatArray, b: FloatArray, damping: float | FloatArray) -> Fl
         y = np.linalg.solve(gram + raised * np.eye(rows), b)
     x: FloatArray = M.T @ y
     return x
+
+
+#: Levenberg-Marquardt's damping ``μ`` of :func:`damped_step` in the loops that
+#: close a design (``catalog.io.parroblib.close_loops``, the synthesis's
+#: ``catalog.synthesis.coupled``): where it starts, and past which a problem is
+#: given up (:func:`next_damping` says how it moves)
+DAMPING_START = 1e-2
+DAMPING_LIMIT = 1e8
+
+
+def next_damping(damping: FloatArray | float, better: NDArray[np.bool_] | bool) -> FloatArray:
+    """The damping ``(...)`` (or a number, then ``()``) after a step of each problem:
+    shrunk five times (to no less than 1e-14) where the step lowered the residual
+    (``better``), grown ten times where it did not."""
+    out: FloatArray = np.where(better, np.maximum(damping * 0.2, 1e-14), damping * 10.0)
+    return out

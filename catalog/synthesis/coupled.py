@@ -53,7 +53,7 @@ from catalog.io.parroblib import (
     step_pose,
 )
 from catalog.kinematics.lie import TwistParts, exp_twist, rotation_onto, twist_parts
-from catalog.kinematics.linalg import damped_step
+from catalog.kinematics.linalg import DAMPING_LIMIT, DAMPING_START, damped_step, next_damping
 from catalog.synthesis.nature import LegAxes, axes_at, drawn_axes, leg_twists
 from catalog.topology.serial_code import SerialCode
 
@@ -339,7 +339,7 @@ def _solve(
     3)`` and the largest residual component ``(B,)`` there, closed or not."""
     count = len(qs)
     rotation = np.tile(np.eye(3), (count, 1, 1))
-    damping = np.full(count, 1e-2)
+    damping = np.full(count, DAMPING_START)
     parts = twist_parts(leg_twists(types, directions, points))
 
     def evaluate(
@@ -381,10 +381,8 @@ def _solve(
         taken = which[better]
         qs[taken], position[taken], rotation[taken] = q_new[better], x_new[better], R_new[better]
         r[taken], J[taken], cost[taken] = r_new[better], J_new[better], new_cost[better]
-        damping[taken] = np.maximum(damping[taken] * 0.2, 1e-14)
-        worse = which[~better]
-        damping[worse] *= 10.0
-        going[worse[damping[worse] > 1e8]] = False
+        damping[which] = next_damping(damping[which], better)
+        going[which[damping[which] > DAMPING_LIMIT]] = False
     return qs, position, rotation, np.max(np.abs(r), axis=1)
 
 
