@@ -218,3 +218,20 @@ def test_a_batch_of_levenberg_marquardt_steps_is_each_system_s_own_step():
     both = linalg.damped_step(M, np.ones((2, 2)), np.array([1e-14, 1e-3]))
     np.testing.assert_allclose(both[0], [1e-4, 0.0], rtol=1e-9)
     np.testing.assert_allclose(both[1], linalg.damped_step(M[1], np.ones(2), 1e-3), rtol=1e-12)
+
+
+def test_the_damping_shrinks_after_a_better_step_and_grows_after_a_worse_one():
+    """One schedule for every loop that closes a design: five times smaller after a
+    step that lowered the residual, never below 1e-14, ten times larger after one
+    that did not; a number gives a number, and from the start a problem that
+    never improves passes the limit (1e8) after eleven worse steps."""
+    damping = np.array([1e-2, 1e-14, 3e-14, 1e-2])
+    better = np.array([True, True, True, False])
+    np.testing.assert_array_equal(linalg.next_damping(damping, better), [2e-3, 1e-14, 1e-14, 1e-1])
+    assert linalg.next_damping(1e-2, True).shape == ()
+    assert float(linalg.next_damping(1e-2, False)) == 1e-1
+    mu, worse_steps = linalg.DAMPING_START, 0
+    while mu <= linalg.DAMPING_LIMIT:
+        mu = float(linalg.next_damping(mu, False))
+        worse_steps += 1
+    assert worse_steps == 11
