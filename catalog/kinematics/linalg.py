@@ -23,6 +23,8 @@ end-effector twist sets have entries of order one. On such a matrix:
   structure) leaves ``h²``, 1e-5 at the smallest step used;
 - least squares (the Gauss-Newton steps) are damped at the rank threshold, so a
   step never runs far along a direction the rank calls null;
+- the Levenberg-Marquardt loops that close a design's legs share one damping
+  schedule (``DAMPING_START``, :func:`next_damping`, ``DAMPING_LIMIT``);
 - the checks along a followed motion (orientation kept, a point at rest, a
   bracket in the span) use ``MOTION_TOL = RANK_RTOL`` (dimensionless).
 
